@@ -22,8 +22,10 @@ heading ends exactly where it began.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, fields, replace
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,6 +56,23 @@ _TURN_EPSILON = 1e-9
 _TOWARD_EPSILON = 1e-9
 #: Edges this close to the nearest distance (metres) tie with it (a vertex).
 _TIE_DISTANCE = 1e-9
+#: SessionEngine attributes holding per-user arrays (first axis = user):
+#: what :meth:`SessionEngine.step_together` concatenates and hands back.
+_ROW_STATE = (
+    "_p",
+    "_hp",
+    "_v",
+    "_hv",
+    "_first",
+    "_resetting",
+    "_reset_target",
+    "_reset_dir",
+    "_reset_total",
+    "_reset_turned",
+    "_reset_heading",
+    "_forced",
+    "_clearance",
+)
 
 
 class ResetEvent(IntEnum):
@@ -351,14 +370,20 @@ class SessionEngine:
         phys_pos: FloatArray,
         phys_heading: FloatArray | float,
         *,
-        dt: float,
+        dt: float | FloatArray,
         active: BoolArray | None = None,
     ) -> Frame:
-        """Advance every user (or the ``active`` ones) to a new tracked physical pose."""
+        """Advance every user (or the ``active`` ones) to a new tracked physical pose.
+
+        ``dt`` (seconds) is one time step for all users or one per user.
+        """
         b = self.batch
         new_p = _as_batch(phys_pos, b, (b, 2), "phys_pos")
         new_hp = _as_batch(phys_heading, b, (b,), "phys_heading")
-        if not (dt > 0.0 and math.isfinite(dt)):
+        if isinstance(dt, np.ndarray):
+            if dt.shape != (b,) or not bool(np.all(dt > 0.0) and np.isfinite(dt).all()):
+                raise EngineError(f"dt must be positive seconds of shape ({b},), got {dt!r}")
+        elif not (dt > 0.0 and math.isfinite(dt)):
             raise EngineError(f"dt must be a positive number of seconds, got {dt!r}")
         plan = self.plan()
         red = plan.redirection
@@ -439,6 +464,83 @@ class SessionEngine:
             reset_progress=np.where(event == _DONE, 1.0, np.where(in_reset, progress, np.nan)),
         )
 
+    # ------------------------------------------------------ several engines
+    def key(self) -> tuple[object, ...]:
+        """Equal for engines that :meth:`step_together` may step as one batch:
+        the same layout, controller (class and parameters), resetter and
+        engine parameters."""
+        return (self.layout.digest, self.controller.key(), self.resetter.key(), self.params)
+
+    @classmethod
+    def step_together(
+        cls,
+        engines: Sequence[SessionEngine],
+        phys_pos: FloatArray,
+        phys_heading: FloatArray,
+        *,
+        dt: FloatArray,
+    ) -> Frame:
+        """Step several engines with equal :meth:`key` as one batch.
+
+        Rows of the arguments and of the returned frame are the engines' users
+        in order. Each engine ends in exactly the state its own :meth:`step`
+        would leave (users never interact), at the cost of one batched step:
+        the server steps every headset on a layout and controller at once,
+        because a step's cost is mostly per call, not per user.
+        """
+        if len(engines) == 1:
+            return engines[0].step(phys_pos, phys_heading, dt=dt)
+        key = engines[0].key()
+        if any(e.key() != key for e in engines[1:]):
+            raise EngineError(
+                "engines stepped together must share layout, controller, parameters and resetter"
+            )
+        merged = cls._merged(engines)
+        frame = merged.step(phys_pos, phys_heading, dt=dt)
+        merged._split_into(engines)
+        return frame
+
+    @classmethod
+    def _merged(cls, engines: Sequence[SessionEngine]) -> SessionEngine:
+        first = engines[0]
+        merged = cls.__new__(cls)
+        merged.batch = sum(e.batch for e in engines)
+        merged.layout, merged.params, merged.resetter = first.layout, first.params, first.resetter
+        merged.controller = first.controller.merged([e.controller for e in engines])
+        for name in _ROW_STATE:
+            setattr(merged, name, np.concatenate([getattr(e, name) for e in engines]))
+        rays = [e._last_rays for e in engines]
+        merged._last_rays = None
+        if all(r is not None for r in rays):
+            merged._last_rays = (
+                np.concatenate([r[0] for r in rays if r is not None]),
+                np.concatenate([r[1] for r in rays if r is not None]),
+            )
+        merged._plan = None
+        if any(e._plan is not None for e in engines):
+            # Rare (someone read plan() between steps): keep every cached plan,
+            # since planning twice is not idempotent for every controller.
+            merged._plan = _merged_plan([e.plan() for e in engines])
+        return merged
+
+    def _split_into(self, engines: Sequence[SessionEngine]) -> None:
+        """Hand each engine its rows of this merged state (as views)."""
+        self.controller.split_into([e.controller for e in engines])
+        bounds = []
+        start = 0
+        for e in engines:
+            bounds.append((start, start + e.batch))
+            start += e.batch
+        for name in _ROW_STATE:
+            state = getattr(self, name)
+            for e, (lo, hi) in zip(engines, bounds, strict=True):
+                setattr(e, name, state[lo:hi])
+        rays = self._last_rays
+        for e, (lo, hi) in zip(engines, bounds, strict=True):
+            e._last_rays = None if rays is None else (rays[0][lo:hi], rays[1][lo:hi])
+            e._plan = None
+
+    # ------------------------------------------------------------- internals
     def _approaching(self, prox: EdgeProximity) -> BoolArray:
         """Within the trigger distance and heading into the nearest edge.
 
@@ -473,6 +575,20 @@ class SessionEngine:
         self._reset_target[rows] = wrap_angle(target)
         self._reset_heading[rows] = self._hv[rows]
         self._resetting = self._resetting | rows
+
+
+def _merged_plan(plans: Sequence[Plan]) -> Plan:
+    """Plans of several engines (same controller) as one, rows in order."""
+    obs, red = plans[0].obs, plans[0].redirection
+    merged_obs = Observation(
+        **{f.name: np.concatenate([getattr(p.obs, f.name) for p in plans]) for f in fields(obs)}
+    )
+    arrays: dict[str, Any] = {
+        f.name: np.concatenate([getattr(p.redirection, f.name) for p in plans])
+        for f in fields(red)
+        if isinstance(getattr(red, f.name), np.ndarray)
+    }
+    return Plan(obs=merged_obs, redirection=replace(red, **arrays))
 
 
 def _pairs(x: FloatArray, y: FloatArray) -> FloatArray:

@@ -26,7 +26,9 @@ from .geometry import FloatArray
 __all__ = ["physical_motion", "virtual_motion"]
 
 
-def _curvature_injection(red: Redirection, phys_dist: FloatArray, dt: float) -> FloatArray:
+def _curvature_injection(
+    red: Redirection, phys_dist: FloatArray, dt: float | FloatArray
+) -> FloatArray:
     inj = red.curvature * (phys_dist / red.translation)
     if red.min_walk_speed > 0.0:
         inj = np.where(phys_dist < red.min_walk_speed * dt, 0.0, inj)
@@ -36,7 +38,7 @@ def _curvature_injection(red: Redirection, phys_dist: FloatArray, dt: float) -> 
     return inj
 
 
-def _rotation_injection(red: Redirection, turn: FloatArray, dt: float) -> FloatArray:
+def _rotation_injection(red: Redirection, turn: FloatArray, dt: float | FloatArray) -> FloatArray:
     gain = np.where(turn >= 0.0, red.rotation_ccw, red.rotation_cw)
     inj = turn * (1.0 - 1.0 / gain)
     if red.min_turn_rate > 0.0:
@@ -48,7 +50,7 @@ def _rotation_injection(red: Redirection, turn: FloatArray, dt: float) -> FloatA
 
 
 def virtual_motion(
-    red: Redirection, phys_dist: FloatArray, dtheta: FloatArray, dt: float
+    red: Redirection, phys_dist: FloatArray, dtheta: FloatArray, dt: float | FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """Virtual distance and virtual turn for a physical motion.
 
@@ -78,7 +80,7 @@ def virtual_motion(
 
 
 def physical_motion(
-    red: Redirection, virtual_dist: FloatArray, virtual_turn: FloatArray, dt: float
+    red: Redirection, virtual_dist: FloatArray, virtual_turn: FloatArray, dt: float | FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """Physical distance and heading change that realise a virtual intent.
 

@@ -78,6 +78,11 @@ class Resetter(ABC):
     def target_heading(self, q: ResetQuery) -> FloatArray:
         """Physical heading ``(n,)`` each user turns to."""
 
+    def key(self) -> tuple[object, ...]:
+        """Equal for resetters that choose the same headings (engines sharing
+        one may be stepped as one batch)."""
+        return (type(self), self.layout.digest)
+
 
 class ArcResetter(Resetter):
     """ARC's reset: face the direction whose physical free distance best
@@ -100,6 +105,9 @@ class ArcResetter(Resetter):
             2.0 * math.pi / candidates
         )
         self.directions = headings_to_vectors(self.angles)  # (K, 2)
+
+    def key(self) -> tuple[object, ...]:
+        return (*super().key(), self.angles.shape[0])
 
     def target_heading(self, q: ResetQuery) -> FloatArray:
         n = q.phys_heading.shape[0]

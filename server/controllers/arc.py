@@ -52,6 +52,7 @@ class ArcController(Controller):
 
     name = "arc"
     default_resetter = "arc"
+    row_state = ("_prev_alignment", "_prev_rotation")
     params: ArcParams
 
     def reset_rows(self, rows: BoolArray) -> None:

@@ -9,8 +9,10 @@ Each controller holds its own per-user state arrays, created fresh by
 
 from __future__ import annotations
 
+import copy
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
@@ -102,6 +104,9 @@ class Controller(ABC):
     name: ClassVar[str]
     #: Name of the resetter this controller uses by default.
     default_resetter: ClassVar[str]
+    #: Attributes holding per-user state (arrays whose first axis is the
+    #: user): what :meth:`merged` concatenates and :meth:`split_into` hands back.
+    row_state: ClassVar[tuple[str, ...]] = ()
     params: ControllerParams
 
     def __init__(self, layout: Layout, batch: int, params: ControllerParams) -> None:
@@ -122,6 +127,32 @@ class Controller(ABC):
     def commit(self, obs: Observation, redirection: Redirection, turned: BoolArray) -> None:  # noqa: B027
         """Record that ``redirection`` was applied; ``turned`` marks rows whose
         motion had a rotational part. Default: nothing to remember."""
+
+    def key(self) -> tuple[object, ...]:
+        """Equal for controllers whose users may be stepped as one batch:
+        same class, same parameters, same layout."""
+        return (type(self), self.params, self.layout.digest)
+
+    def merged(self, controllers: Sequence[Controller]) -> Controller:
+        """One controller for the users of all ``controllers`` (equal :meth:`key`), in order.
+
+        The copy shares everything but the per-user state, which is
+        concatenated; :meth:`split_into` gives each its rows back after a step.
+        """
+        merged = copy.copy(self)
+        merged.batch = sum(c.batch for c in controllers)
+        for name in self.row_state:
+            setattr(merged, name, np.concatenate([getattr(c, name) for c in controllers]))
+        return merged
+
+    def split_into(self, controllers: Sequence[Controller]) -> None:
+        """Hand each of ``controllers`` its rows of this merged state (as views)."""
+        for name in self.row_state:
+            state = getattr(self, name)
+            start = 0
+            for c in controllers:
+                setattr(c, name, state[start : start + c.batch])
+                start += c.batch
 
     def describe(self) -> dict[str, Any]:
         """Name and effective parameters, as reported to clients."""

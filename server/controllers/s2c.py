@@ -61,6 +61,7 @@ class S2CController(Controller):
 
     name = "s2c"
     default_resetter = "reset-to-center"
+    row_state = ("_steer", "_temp_active", "_temp_target")
     params: S2CParams
 
     def reset_rows(self, rows: BoolArray) -> None:
