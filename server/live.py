@@ -50,7 +50,7 @@ from protocol.messages import (
 
 from .controllers import controller_params, create_controller
 from .convert import frame_message, initial_frame_message, pose_from_unity, pose_to_unity
-from .engine import EngineParams, SessionEngine
+from .engine import EngineParams, Frame, SessionEngine
 from .errors import ArcRdwError, ControllerError
 from .layouts import Layout, Pose
 from .records import FrameRecord
@@ -65,6 +65,7 @@ __all__ = [
     "PoseRateMonitor",
     "RateVerdict",
     "SessionError",
+    "advance_sessions",
     "check_hello",
     "new_session_id",
 ]
@@ -193,6 +194,8 @@ class LiveSession:
         self._engine_params = EngineParams(reset_tolerance=reset_tolerance)
         self._sink = sink
         self._engine: SessionEngine | None = None
+        #: Physical position of the last pose stepped (the engine's), as floats.
+        self._last_phys: tuple[float, float] | None = None
         self._last_accepted: int | None = None
         self._last_t = 0.0
         self._notices: list[ErrorMessage] = []
@@ -292,32 +295,7 @@ class LiveSession:
         Each pose is integrated by its own engine step, so coalescing costs
         nothing in accuracy; only the last one is answered.
         """
-        if not arrivals:
-            raise ValueError("advance() needs at least one pose")
-        start = time.perf_counter()
-        last = len(arrivals) - 1
-        message: FrameMessage | None = None
-        for i, arrival in enumerate(arrivals):
-            step_start = time.perf_counter()
-            replied = i == last
-            frame = self._step(arrival.pose, build=replied or self._sink is not None)
-            if frame is None:
-                continue
-            elapsed = time.perf_counter() - (start if replied else step_start)
-            message = frame(elapsed * 1e3)
-            if self._sink is not None:
-                self._sink(
-                    FrameRecord.of(
-                        self.session_id,
-                        arrival.pose,
-                        message,
-                        received_at=arrival.received_at,
-                        replied=replied,
-                    )
-                )
-        assert message is not None
-        self.frames += 1
-        return message
+        return advance_sessions([(self, arrivals)])[0]
 
     def handle_pose(self, pose: PoseMessage, *, received_at: float | None = None) -> FrameMessage:
         """:meth:`accept` and :meth:`advance` one pose: the frame that answers it."""
@@ -330,25 +308,26 @@ class LiveSession:
         return notices
 
     # ------------------------------------------------------------- internals
-    def _step(self, pose: PoseMessage, *, build: bool) -> Callable[[float], FrameMessage] | None:
-        """Advance the engine to ``pose``; a builder of its frame given ``server_ms``.
+    def _prepare(self, pose: PoseMessage) -> _Step | Callable[[float], FrameMessage]:
+        """Everything about ``pose`` but the engine step itself.
 
-        The builder defers the message until the caller knows the time spent;
-        with ``build`` false (a coalesced pose nobody records) none is made.
+        Returns the engine step to take, or, for a pose that creates or
+        re-anchors the engine (the first one, a tracking discontinuity), the
+        builder of its frame given ``server_ms``.
         """
         phys = pose_from_unity(pose.x, pose.z, pose.yaw)
-        pos = np.array([[phys.x, phys.y]])
-        heading = np.array([phys.heading])
         dt = max(pose.t - self._last_t, MIN_DT)
         self._last_t = pose.t
         self.steps += 1
+        last, self._last_phys = self._last_phys, (phys.x, phys.y)
         engine = self._engine
-        if engine is None:
+        if engine is None or last is None:
+            pos, heading = np.array([[phys.x, phys.y]]), np.array([phys.heading])
             engine = self._engine = self._create_engine(pos, heading)
-            return self._initial(engine, pose.seq) if build else None
-        jump = math.dist(engine.phys_pos[0], (phys.x, phys.y))
+            return self._initial(engine, pose.seq)
+        jump = math.dist(last, self._last_phys)
         if jump > DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt:
-            self._restart(engine, pos, heading)
+            self._restart(engine, np.array([[phys.x, phys.y]]), np.array([phys.heading]))
             self._notices.append(
                 ErrorMessage(
                     code=ErrorCode.TRACKING_DISCONTINUITY,
@@ -359,12 +338,8 @@ class LiveSession:
                     fatal=False,
                 )
             )
-            return self._initial(engine, pose.seq) if build else None
-        frame = engine.step(pos, heading, dt=dt)
-        if not build:
-            return None
-        seq = pose.seq
-        return lambda server_ms: frame_message(frame, seq=seq, server_ms=server_ms)
+            return self._initial(engine, pose.seq)
+        return _Step(engine, phys.x, phys.y, phys.heading, dt)
 
     def _create_engine(self, pos: np.ndarray, heading: np.ndarray) -> SessionEngine:
         v = self._virtual_start
@@ -398,10 +373,94 @@ class LiveSession:
             float(engine.virt_pos[0, 1]),
             float(engine.virt_heading[0]),
         )
-        alignment = float(engine.plan().obs.alignment[0])
+        # observe(), not plan(): a cached plan would keep this engine out of
+        # batched steps, and the next step plans from this same state anyway.
+        alignment = float(engine.observe().alignment[0])
         return lambda server_ms: initial_frame_message(
             (tx, ty, theta), virt, alignment=alignment, seq=seq, server_ms=server_ms
         )
+
+
+@dataclass(frozen=True, slots=True)
+class _Step:
+    """One engine step a pose asks for: the new physical pose and its dt."""
+
+    engine: SessionEngine
+    x: float
+    y: float
+    heading: float
+    dt: float
+
+
+def advance_sessions(
+    work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
+) -> list[FrameMessage]:
+    """:meth:`LiveSession.advance` for several sessions at once, one frame each.
+
+    Sessions whose engines share a layout and controller are stepped as one
+    batch (:meth:`SessionEngine.step_together`): a step costs mostly per call,
+    so a server with many headsets steps them all for little more than the
+    price of one. Each session's frames and recording are exactly those of
+    advancing it alone. ``server_ms`` is the time spent on the whole call.
+    """
+    start = time.perf_counter()
+    replies: list[Callable[[float], FrameMessage] | None] = [None] * len(work)
+    records: list[tuple[int, Arrival, bool, Callable[[float], FrameMessage]]] = []
+    for depth in range(max(len(arrivals) for _, arrivals in work)):
+        groups: dict[tuple[object, ...], list[tuple[int, Arrival, bool, _Step]]] = {}
+        for index, (session, arrivals) in enumerate(work):
+            if depth >= len(arrivals):
+                continue
+            arrival = arrivals[depth]
+            replied = depth == len(arrivals) - 1
+            step = session._prepare(arrival.pose)
+            if isinstance(step, _Step):
+                groups.setdefault(step.engine.key(), []).append((index, arrival, replied, step))
+                continue
+            if replied:
+                replies[index] = step
+            if session._sink is not None:
+                records.append((index, arrival, replied, step))
+        for members in groups.values():
+            steps = [m[3] for m in members]
+            frame = SessionEngine.step_together(
+                [s.engine for s in steps],
+                np.array([(s.x, s.y) for s in steps]),
+                np.array([s.heading for s in steps]),
+                dt=np.array([s.dt for s in steps]),
+            )
+            for row, (index, arrival, replied, _) in enumerate(members):
+                session = work[index][0]
+                if not replied and session._sink is None:
+                    continue
+                build = _frame_builder(frame, row, arrival.pose.seq)
+                if replied:
+                    replies[index] = build
+                if session._sink is not None:
+                    records.append((index, arrival, replied, build))
+    server_ms = (time.perf_counter() - start) * 1e3
+    messages: list[FrameMessage] = []
+    for (session, _), reply in zip(work, replies, strict=True):
+        assert reply is not None, "every session gets a frame for its newest pose"
+        session.frames += 1
+        messages.append(reply(server_ms))
+    for index, arrival, replied, build in records:
+        session = work[index][0]
+        assert session._sink is not None
+        session._sink(
+            FrameRecord.of(
+                session.session_id,
+                arrival.pose,
+                messages[index] if replied else build(server_ms),
+                received_at=arrival.received_at,
+                replied=replied,
+            )
+        )
+    return messages
+
+
+def _frame_builder(frame: Frame, row: int, seq: int) -> Callable[[float], FrameMessage]:
+    return lambda server_ms: frame_message(frame, seq=seq, server_ms=server_ms, row=row)
 
 
 class RateVerdict(Enum):

@@ -24,6 +24,7 @@ from server.live import (
     PoseRateMonitor,
     RateVerdict,
     SessionError,
+    advance_sessions,
     check_hello,
 )
 from server.records import FrameRecord
@@ -240,3 +241,55 @@ def test_rate_monitor_tells_bursts_from_floods() -> None:
     assert seen.count(RateVerdict.WARN) == 1
     assert RateVerdict.FATAL in seen
     assert seen.index(RateVerdict.WARN) < seen.index(RateVerdict.FATAL)
+
+
+def _untimed(message: FrameMessage) -> FrameMessage:
+    return message.model_copy(update={"server_ms": 0.0})
+
+
+def test_advancing_sessions_together_gives_each_its_own_frames_and_records() -> None:
+    """What the server does with many headsets: one batched step per layout and
+    controller. Each session must get exactly what advancing it alone gives,
+    with coalesced bursts of different lengths, a tracking jump and sessions on
+    other layouts and controllers in the same call."""
+    setups = [("paper-a", "arc"), ("paper-a", "arc"), ("paper-c", "arc"), ("paper-a", "s2c")]
+    setups += [("paper-a", "arc")]
+    walks = [
+        walk(600, start=(0.4 * i - 1.0, 0.3), yaw=40.0 * i, turn_deg_per_s=20.0) for i in range(5)
+    ]
+    # Session 1's head jumps 3 m at pose 40 (a recentre).
+    walks[1] = [p if p.seq < 40 else p.model_copy(update={"x": p.x + 3.0}) for p in walks[1]]
+    alone_records: list[list[FrameRecord]] = [[] for _ in setups]
+    together_records: list[list[FrameRecord]] = [[] for _ in setups]
+
+    def make(records: list[FrameRecord], i: int) -> LiveSession:
+        layout, controller = setups[i]
+        return LiveSession(builtin_layout(layout), controller=controller, sink=records.append)
+
+    alone = [make(alone_records[i], i) for i in range(len(setups))]
+    together = [make(together_records[i], i) for i in range(len(setups))]
+    cursor = [0] * len(setups)
+    burst = [1, 3, 2, 1, 5]
+    while any(c < 600 for c in cursor):
+        work = []
+        for i, session in enumerate(together):
+            chunk = walks[i][cursor[i] : cursor[i] + burst[(i + cursor[i]) % 5]]
+            cursor[i] += len(chunk)
+            if not chunk:
+                continue
+            for pose in chunk:
+                session.accept(pose)
+                alone[i].accept(pose)
+            arrivals = [Arrival(p, 1.5) for p in chunk]
+            expected = alone[i].advance(arrivals)
+            work.append((session, arrivals, expected))
+        frames = advance_sessions([(s, a) for s, a, _ in work])
+        for (_, _, expected), frame in zip(work, frames, strict=True):
+            assert _untimed(frame) == _untimed(expected)
+    assert [len(r) for r in together_records] == [600] * len(setups)
+    for want, got in zip(alone_records, together_records, strict=True):
+        for a, b in zip(want, got, strict=True):
+            assert _untimed(a.frame()) == _untimed(b.frame())
+            assert (a.seq, a.replied, a.pose()) == (b.seq, b.replied, b.pose())
+    assert together[1].take_notices()[0].code == ErrorCode.TRACKING_DISCONTINUITY
+    assert any(r.reset_state == "started" for records in together_records for r in records)
