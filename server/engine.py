@@ -200,6 +200,7 @@ class SessionEngine:
         if resetter is None:
             resetter = controller.default_resetter
         self.resetter = create_resetter(resetter, layout) if isinstance(resetter, str) else resetter
+        self._key: tuple[object, ...] | None = None
         start = layout.virtual_start
         self._p = np.zeros((batch, 2))
         self._hp = np.zeros(batch)
@@ -468,8 +469,15 @@ class SessionEngine:
     def key(self) -> tuple[object, ...]:
         """Equal for engines that :meth:`step_together` may step as one batch:
         the same layout, controller (class and parameters), resetter and
-        engine parameters."""
-        return (self.layout.digest, self.controller.key(), self.resetter.key(), self.params)
+        engine parameters. Fixed for the engine's life, so computed once."""
+        if self._key is None:
+            self._key = (
+                self.layout.digest,
+                self.controller.key(),
+                self.resetter.key(),
+                self.params,
+            )
+        return self._key
 
     @classmethod
     def step_together(
@@ -491,7 +499,7 @@ class SessionEngine:
         if len(engines) == 1:
             return engines[0].step(phys_pos, phys_heading, dt=dt)
         key = engines[0].key()
-        if any(e.key() != key for e in engines[1:]):
+        if any(e.key() is not key and e.key() != key for e in engines[1:]):
             raise EngineError(
                 "engines stepped together must share layout, controller, parameters and resetter"
             )
@@ -506,6 +514,7 @@ class SessionEngine:
         merged = cls.__new__(cls)
         merged.batch = sum(e.batch for e in engines)
         merged.layout, merged.params, merged.resetter = first.layout, first.params, first.resetter
+        merged._key = first._key
         merged.controller = first.controller.merged([e.controller for e in engines])
         for name in _ROW_STATE:
             setattr(merged, name, np.concatenate([getattr(e, name) for e in engines]))

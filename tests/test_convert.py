@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
-from protocol.messages import UnityPose
+from protocol.messages import FrameMessage, UnityPose, encode_message
 from server.convert import (
     curvature_from_wire,
     curvature_to_wire,
@@ -24,8 +26,10 @@ from server.convert import (
     reset_status,
     rig_from_unity,
     rig_to_unity,
+    wire_frame,
 )
-from server.engine import Frame, ResetEvent
+from server.engine import Frame, ResetEvent, SessionEngine
+from server.layouts import load_layout
 
 yaws = st.floats(min_value=-720.0, max_value=720.0, allow_nan=False)
 headings = st.floats(min_value=-10.0, max_value=10.0, allow_nan=False)
@@ -169,3 +173,31 @@ def test_frame_message_maps_every_field() -> None:
     assert msg.reset.target_yaw == pytest.approx(252.0)
     assert msg.reset.direction == "clockwise"
     assert msg.reset.progress == 0.5
+
+
+def test_wire_frames_write_exactly_the_validated_message() -> None:
+    """The server writes frames from plain numbers, not validated models: the
+    text must parse to the very message validation builds, resets included,
+    and a number the protocol forbids must still raise."""
+    layout = load_layout("paper-c")
+    engine = SessionEngine(layout, "arc", phys_pos=np.array([[3.0, -3.0]]), phys_heading=0.4)
+    states = set()
+    for i in range(400):
+        if engine.resetting[0]:
+            pos, heading = engine.phys_pos, engine.phys_heading + 0.2 * engine.reset_direction
+        else:
+            pos, heading = engine.phys_pos + np.array([[0.04, 0.01]]), engine.phys_heading
+        wire = wire_frame(engine.step(pos, heading, dt=0.02), seq=i, server_ms=0.25)
+        states.add(wire.reset_state)
+        text = wire.to_json()
+        assert json.loads(text) == json.loads(encode_message(wire.message()))
+        assert FrameMessage.model_validate_json(text) == wire.message()
+    assert states == {"none", "started", "progress", "done"}
+    for bad in (
+        wire._replace(alignment=math.nan),
+        wire._replace(rig_x=1e9),
+        wire._replace(server_ms=-1.0),
+        wire._replace(curvature=math.inf),
+    ):
+        with pytest.raises(ValidationError):
+            bad.to_json()
