@@ -23,20 +23,25 @@ Unity's ``eulerAngles.y``; server headings to ``[-π, π)``, as
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+from protocol.layout import MAX_ABS_COORDINATE
 from protocol.messages import (
+    MAX_SEQ,
     FrameMessage,
     Gains,
     ResetState,
     ResetStatus,
     TurnDirection,
     UnityPose,
+    encode_message,
 )
 
 from .engine import Frame, ResetEvent
 from .layouts import Pose
 
 __all__ = [
+    "WireFrame",
     "curvature_from_wire",
     "curvature_to_wire",
     "direction_from_wire",
@@ -45,12 +50,14 @@ __all__ = [
     "heading_from_yaw",
     "heading_to_yaw",
     "initial_frame_message",
+    "initial_wire_frame",
     "normalise_yaw",
     "pose_from_unity",
     "pose_to_unity",
     "reset_status",
     "rig_from_unity",
     "rig_to_unity",
+    "wire_frame",
 ]
 
 _TWO_PI = 2.0 * math.pi
@@ -140,44 +147,185 @@ def reset_status(event: int, target: float, direction: float, progress: float) -
     ``target`` is a physical heading (rad), so it maps like a heading; the
     detail fields are dropped when the engine reports no reset.
     """
+    state, target_yaw, turn, done = _reset_values(event, target, direction, progress)
+    return ResetStatus(state=state, target_yaw=target_yaw, direction=turn, progress=done)
+
+
+def _reset_values(
+    event: int, target: float, direction: float, progress: float
+) -> tuple[ResetState, float | None, TurnDirection | None, float | None]:
     state = _RESET_STATES[ResetEvent(event)]
     if state == "none":
-        return ResetStatus(state="none")
-    return ResetStatus(
-        state=state,
-        target_yaw=heading_to_yaw(target),
-        direction=direction_to_wire(direction),
-        progress=min(1.0, max(0.0, progress)),
+        return state, None, None, None
+    return (
+        state,
+        heading_to_yaw(target),
+        direction_to_wire(direction),
+        min(1.0, max(0.0, progress)),
     )
 
 
-def frame_message(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> FrameMessage:
-    """The ``frame`` message for row ``row`` of an engine :class:`~server.engine.Frame`.
+class WireFrame(NamedTuple):
+    """A ``frame`` message as plain wire numbers, in the recording's column order.
+
+    What a server sends and records for every pose it steps: building the
+    validated :class:`~protocol.messages.FrameMessage` costs about 10 µs
+    (five nested models), writing these as JSON about 2 µs. :meth:`to_json`
+    gives exactly what ``encode_message(self.message())`` gives, and refuses
+    (by validating) any number the protocol does not allow, so speed never
+    sends a bad frame.
+    """
+
+    seq: int
+    rig_x: float
+    rig_z: float
+    rig_yaw: float
+    virtual_x: float
+    virtual_z: float
+    virtual_yaw: float
+    translation: float
+    rotation: float
+    curvature: float
+    alignment: float
+    reset_state: ResetState
+    reset_target_yaw: float | None
+    reset_direction: TurnDirection | None
+    reset_progress: float | None
+    server_ms: float
+
+    def message(self) -> FrameMessage:
+        """The validated message (raises ``ValidationError`` for a bad number)."""
+        return FrameMessage(
+            seq=self.seq,
+            rig=UnityPose(x=self.rig_x, z=self.rig_z, yaw=self.rig_yaw),
+            virtual=UnityPose(x=self.virtual_x, z=self.virtual_z, yaw=self.virtual_yaw),
+            gains=Gains(
+                translation=self.translation, rotation=self.rotation, curvature=self.curvature
+            ),
+            alignment=self.alignment,
+            reset=ResetStatus(
+                state=self.reset_state,
+                target_yaw=self.reset_target_yaw,
+                direction=self.reset_direction,
+                progress=self.reset_progress,
+            ),
+            server_ms=self.server_ms,
+        )
+
+    def to_json(self) -> str:
+        """The message's wire text (compact, every key present, nulls included)."""
+        if not self._plainly_valid():
+            return encode_message(self.message())  # raises for what is not allowed
+        if self.reset_state == "none":
+            reset = '{"state":"none","target_yaw":null,"direction":null,"progress":null}'
+        else:
+            reset = (
+                f'{{"state":"{self.reset_state}","target_yaw":{self.reset_target_yaw!r},'
+                f'"direction":{_json_str(self.reset_direction)},'
+                f'"progress":{self.reset_progress!r}}}'
+            )
+        return (
+            f'{{"type":"frame","seq":{self.seq},'
+            f'"rig":{{"x":{self.rig_x!r},"z":{self.rig_z!r},"yaw":{self.rig_yaw!r}}},'
+            f'"virtual":{{"x":{self.virtual_x!r},"z":{self.virtual_z!r},'
+            f'"yaw":{self.virtual_yaw!r}}},'
+            f'"gains":{{"translation":{self.translation!r},"rotation":{self.rotation!r},'
+            f'"curvature":{self.curvature!r}}},'
+            f'"alignment":{self.alignment!r},"reset":{reset},"server_ms":{self.server_ms!r}}}'
+        )
+
+    def _plainly_valid(self) -> bool:
+        """What validation would check, for the values this module produces."""
+        coordinates = (self.rig_x, self.rig_z, self.virtual_x, self.virtual_z)
+        total = (
+            sum(coordinates)
+            + self.rig_yaw
+            + self.virtual_yaw
+            + self.translation
+            + self.rotation
+            + self.curvature
+            + self.alignment
+            + self.server_ms
+        )
+        return (
+            math.isfinite(total)
+            and max(map(abs, coordinates)) <= MAX_ABS_COORDINATE
+            and self.alignment >= 0.0
+            and self.server_ms >= 0.0
+            and 0 <= self.seq <= MAX_SEQ
+            and (self.reset_state == "none" or self.reset_target_yaw is not None)
+        )
+
+
+def _json_str(value: str | None) -> str:
+    return "null" if value is None else f'"{value}"'
+
+
+def wire_frame(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> WireFrame:
+    """Row ``row`` of an engine :class:`~server.engine.Frame` in wire units.
 
     Gains stay physical/virtual on both sides; only curvature changes unit.
     """
-    tx, ty, theta = (float(v) for v in frame.rig[row])
-    return FrameMessage(
-        seq=seq,
-        rig=rig_to_unity(tx, ty, theta),
-        virtual=pose_to_unity(
-            float(frame.virt_pos[row, 0]),
-            float(frame.virt_pos[row, 1]),
-            float(frame.virt_heading[row]),
-        ),
-        gains=Gains(
-            translation=float(frame.translation[row]),
-            rotation=float(frame.rotation[row]),
-            curvature=curvature_to_wire(float(frame.curvature[row])),
-        ),
-        alignment=float(frame.alignment[row]),
-        reset=reset_status(
+    tx, ty, theta = frame.rig[row].tolist()
+    vx, vy = frame.virt_pos[row].tolist()
+    return WireFrame(
+        seq,
+        tx,
+        ty,
+        normalise_yaw(-math.degrees(theta)),
+        vx,
+        vy,
+        heading_to_yaw(float(frame.virt_heading[row])),
+        float(frame.translation[row]),
+        float(frame.rotation[row]),
+        curvature_to_wire(float(frame.curvature[row])),
+        float(frame.alignment[row]),
+        *_reset_values(
             int(frame.reset[row]),
             float(frame.reset_target[row]),
             float(frame.reset_direction[row]),
             float(frame.reset_progress[row]),
         ),
-        server_ms=server_ms,
+        server_ms,
+    )
+
+
+def frame_message(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> FrameMessage:
+    """The validated ``frame`` message for row ``row`` of an engine frame."""
+    return wire_frame(frame, seq=seq, server_ms=server_ms, row=row).message()
+
+
+def initial_wire_frame(
+    rig: tuple[float, float, float],
+    virtual: Pose,
+    *,
+    alignment: float,
+    seq: int,
+    server_ms: float,
+) -> WireFrame:
+    """The reply to a session's first pose: identity gains and no reset.
+
+    The engine is created at that pose, so there is no motion to redirect
+    yet; the rig only places the head on the virtual start.
+    """
+    tx, ty, theta = rig
+    return WireFrame(
+        seq,
+        tx,
+        ty,
+        normalise_yaw(-math.degrees(theta)),
+        virtual.x,
+        virtual.y,
+        heading_to_yaw(virtual.heading),
+        1.0,
+        1.0,
+        0.0,
+        alignment,
+        "none",
+        None,
+        None,
+        None,
+        server_ms,
     )
 
 
@@ -189,17 +337,7 @@ def initial_frame_message(
     seq: int,
     server_ms: float,
 ) -> FrameMessage:
-    """The reply to a session's first pose: identity gains and no reset.
-
-    The engine is created at that pose, so there is no motion to redirect
-    yet; the rig only places the head on the virtual start.
-    """
-    return FrameMessage(
-        seq=seq,
-        rig=rig_to_unity(*rig),
-        virtual=pose_to_unity(virtual.x, virtual.y, virtual.heading),
-        gains=Gains(translation=1.0, rotation=1.0, curvature=0.0),
-        alignment=alignment,
-        reset=ResetStatus(state="none"),
-        server_ms=server_ms,
-    )
+    """The validated form of :func:`initial_wire_frame`."""
+    return initial_wire_frame(
+        rig, virtual, alignment=alignment, seq=seq, server_ms=server_ms
+    ).message()

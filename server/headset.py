@@ -9,16 +9,22 @@
    code. Then the session is registered and recorded, and the ``welcome``
    sent with a fresh resume token. A hello with a ``resume_token`` instead
    takes over the session the token belongs to (see below).
-2. **Serving.** Two tasks share a bounded "pending poses" slot. The
-   *receive task* reads messages as they come, refuses bad ones at once
-   (non-fatal errors keep the session) and appends accepted poses to the slot.
-   The *processing loop* wakes up, takes every pending pose and hands them to
-   :meth:`LiveSession.advance`, which steps the engine through each in order
-   and builds the frame for the newest; only that frame is sent. A burst
-   therefore costs one frame, not a queue, and no motion is skipped. The slot
-   holds at most :data:`PENDING_LIMIT` poses; beyond that (a client sending
-   far faster than the server steps) the oldest are dropped, which only makes
-   the integration coarser, never wrong, because poses are absolute.
+2. **Serving.** The *receive task* reads messages as they come, refuses bad
+   ones at once (non-fatal errors keep the session), appends accepted poses to
+   a bounded "pending poses" slot and asks the server's
+   :class:`~server.stepper.SessionStepper` for a step. On the next loop turn
+   the stepper takes every pending pose of every waiting headset and steps
+   them in one batch per layout and controller
+   (:func:`~server.live.advance_sessions`): each session's engine goes
+   through each of its poses in order and the frame for the newest is handed
+   back; only that frame is sent, by this connection's *send loop*, so a
+   client that reads slowly delays nobody else. A burst therefore costs one
+   frame, not a queue, and no motion is skipped. The slot holds at most
+   :data:`PENDING_LIMIT` poses; beyond that (a client sending far faster than
+   the server steps) the oldest are dropped, which only makes the integration
+   coarser, never wrong, because poses are absolute. A frame the send loop has
+   not sent yet is replaced by a newer one, which answers every pose up to
+   its ``seq``.
 3. **End.** A ``bye`` or the client closing with 1000, a fatal error or a
    server shutdown (1001) ends the session: pending poses are still stepped
    and recorded, the recorder flushed and the session row completed, and then
@@ -32,9 +38,9 @@
    that arrives before the server noticed the drop takes the session from
    the half-open old connection. Nobody resuming in time ends the session.
 
-The engine step runs inline on the event loop: it takes a few hundred
-microseconds, and handing it to a thread would add latency without freeing
-the loop (the GIL serialises numpy's small-array work anyway).
+The engine steps run on the event loop: a batch of a hundred headsets takes
+well under a millisecond, and handing it to a thread would add latency
+without freeing the loop (the GIL serialises numpy's small-array work anyway).
 The database is only touched at the handshake and the end; frame rows go
 through the recorder's buffer.
 """
@@ -69,6 +75,7 @@ from protocol.messages import (
 
 from .auth import bearer_token
 from .catalog import LayoutNotFound
+from .convert import WireFrame
 from .live import Arrival, LiveSession, PoseRateMonitor, RateVerdict, SessionError, check_hello
 from .registry import ActiveSession, ResumeRefused, ServerClosing, ServerFull
 from .services import Services
@@ -103,6 +110,11 @@ class HeadsetConnection:
         self._services = services
         self._settings = services.settings
         self._pending: deque[Arrival] = deque(maxlen=PENDING_LIMIT)
+        self._stepper = services.stepper
+        self._session: LiveSession | None = None
+        #: The newest frame not yet sent, and non-fatal notices to send before it.
+        self._outbox: WireFrame | None = None
+        self._notices: list[ErrorMessage] = []
         self._wake = asyncio.Event()
         self._send_lock = asyncio.Lock()
         #: (close code or None when the client already closed, reason), once decided.
@@ -276,9 +288,10 @@ class HeadsetConnection:
 
     # --------------------------------------------------------------- serving
     async def _serve(self, session: LiveSession) -> None:
+        self._session = session
         receiver = asyncio.create_task(self._receive_loop(session))
         try:
-            await self._process_loop(session)
+            await self._send_loop(session)
         except Exception:
             logger.exception("session %s failed", session.session_id)
             await self._send_error(
@@ -366,25 +379,65 @@ class HeadsetConnection:
             await self._send_error(exc.error)
             return
         self._pending.append(Arrival(pose, time.time()))
+        self._stepper.request(self)
+
+    # ---------------------------------------------------- the stepper's side
+    @property
+    def session(self) -> LiveSession:
+        assert self._session is not None, "only a serving connection is stepped"
+        return self._session
+
+    def take_pending(self) -> list[Arrival]:
+        arrivals = list(self._pending)
+        self._pending.clear()
+        return arrivals
+
+    def deliver(self, frame: WireFrame) -> None:
+        self._notices.extend(self.session.take_notices())
+        self._outbox = frame
         self._wake.set()
 
-    async def _process_loop(self, session: LiveSession) -> None:
-        """Step every pending pose, answer the newest, until the session ends."""
+    def failed(self, exc: Exception) -> None:
+        logger.error(
+            "session %s failed",
+            self.session.session_id,
+            exc_info=(type(exc), exc, exc.__traceback__),
+        )
+        self._notices.append(
+            ErrorMessage(code=ErrorCode.INTERNAL, message="internal server error", fatal=True)
+        )
+        self._decide(CloseCode.INTERNAL_ERROR, "internal server error")
+
+    async def _send_loop(self, session: LiveSession) -> None:
+        """Send each frame the stepper delivers (the newest only), until the session ends."""
         while True:
             await self._wake.wait()
             self._wake.clear()
-            if self._pending:
-                arrivals = list(self._pending)
-                self._pending.clear()
-                frame = session.advance(arrivals)
-                notices = session.take_notices()
-                if self._end is None:
-                    for notice in notices:
-                        await self._send_error(notice)
-                    if not await self._send(encode_message(frame)):
-                        self._decide(None, self._disconnect_reason())
+            notices, self._notices = self._notices, []
+            frame, self._outbox = self._outbox, None
+            for notice in notices:
+                if self._end is None or notice.fatal:
+                    await self._send_error(notice)
+            sent = frame is None or self._end is not None or await self._send(frame.to_json())
+            if not sent:
+                self._decide(None, self._disconnect_reason())
             if self._end is not None:
+                # No await from here to the return: nothing can be admitted
+                # after the last poses are stepped.
+                self._finish_pending(session)
                 return
+
+    def _finish_pending(self, session: LiveSession) -> None:
+        """Step (and so record) the poses still waiting when the session ends.
+
+        Done here rather than by the stepper, so no pose of this session is
+        stepped after the connection concluded it.
+        """
+        self._stepper.discard(self)
+        arrivals = self.take_pending()
+        if arrivals:
+            session.advance(arrivals)
+            session.take_notices()
 
     async def _conclude(self, session: LiveSession, entry: ActiveSession) -> None:
         """Suspend or end the session; record the end first, then close the socket."""

@@ -49,7 +49,13 @@ from protocol.messages import (
 )
 
 from .controllers import controller_params, create_controller
-from .convert import frame_message, initial_frame_message, pose_from_unity, pose_to_unity
+from .convert import (
+    WireFrame,
+    initial_wire_frame,
+    pose_from_unity,
+    pose_to_unity,
+    wire_frame,
+)
 from .engine import EngineParams, Frame, SessionEngine
 from .errors import ArcRdwError, ControllerError
 from .layouts import Layout, Pose
@@ -295,7 +301,7 @@ class LiveSession:
         Each pose is integrated by its own engine step, so coalescing costs
         nothing in accuracy; only the last one is answered.
         """
-        return advance_sessions([(self, arrivals)])[0]
+        return advance_sessions([(self, arrivals)])[0].message()
 
     def handle_pose(self, pose: PoseMessage, *, received_at: float | None = None) -> FrameMessage:
         """:meth:`accept` and :meth:`advance` one pose: the frame that answers it."""
@@ -308,7 +314,7 @@ class LiveSession:
         return notices
 
     # ------------------------------------------------------------- internals
-    def _prepare(self, pose: PoseMessage) -> _Step | Callable[[float], FrameMessage]:
+    def _prepare(self, pose: PoseMessage) -> _Step | Callable[[float], WireFrame]:
         """Everything about ``pose`` but the engine step itself.
 
         Returns the engine step to take, or, for a pose that creates or
@@ -365,7 +371,7 @@ class LiveSession:
         )
 
     @staticmethod
-    def _initial(engine: SessionEngine, seq: int) -> Callable[[float], FrameMessage]:
+    def _initial(engine: SessionEngine, seq: int) -> Callable[[float], WireFrame]:
         """Builder of a frame that only places the rig: identity gains, no reset."""
         tx, ty, theta = (float(v) for v in engine.rig()[0])
         virt = Pose(
@@ -376,7 +382,7 @@ class LiveSession:
         # observe(), not plan(): a cached plan would keep this engine out of
         # batched steps, and the next step plans from this same state anyway.
         alignment = float(engine.observe().alignment[0])
-        return lambda server_ms: initial_frame_message(
+        return lambda server_ms: initial_wire_frame(
             (tx, ty, theta), virt, alignment=alignment, seq=seq, server_ms=server_ms
         )
 
@@ -394,18 +400,20 @@ class _Step:
 
 def advance_sessions(
     work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
-) -> list[FrameMessage]:
+) -> list[WireFrame]:
     """:meth:`LiveSession.advance` for several sessions at once, one frame each.
 
     Sessions whose engines share a layout and controller are stepped as one
     batch (:meth:`SessionEngine.step_together`): a step costs mostly per call,
     so a server with many headsets steps them all for little more than the
     price of one. Each session's frames and recording are exactly those of
-    advancing it alone. ``server_ms`` is the time spent on the whole call.
+    advancing it alone. Frames come as :class:`~server.convert.WireFrame`
+    (what the server sends, without building a validated message per pose);
+    ``server_ms`` is the time spent on the whole call.
     """
     start = time.perf_counter()
-    replies: list[Callable[[float], FrameMessage] | None] = [None] * len(work)
-    records: list[tuple[int, Arrival, bool, Callable[[float], FrameMessage]]] = []
+    replies: list[Callable[[float], WireFrame] | None] = [None] * len(work)
+    records: list[tuple[int, Arrival, bool, Callable[[float], WireFrame]]] = []
     for depth in range(max(len(arrivals) for _, arrivals in work)):
         groups: dict[tuple[object, ...], list[tuple[int, Arrival, bool, _Step]]] = {}
         for index, (session, arrivals) in enumerate(work):
@@ -439,28 +447,34 @@ def advance_sessions(
                 if session._sink is not None:
                     records.append((index, arrival, replied, build))
     server_ms = (time.perf_counter() - start) * 1e3
-    messages: list[FrameMessage] = []
+    frames: list[WireFrame] = []
     for (session, _), reply in zip(work, replies, strict=True):
         assert reply is not None, "every session gets a frame for its newest pose"
         session.frames += 1
-        messages.append(reply(server_ms))
+        frames.append(reply(server_ms))
     for index, arrival, replied, build in records:
         session = work[index][0]
         assert session._sink is not None
+        wire = frames[index] if replied else build(server_ms)
+        pose = arrival.pose
         session._sink(
-            FrameRecord.of(
+            FrameRecord(
                 session.session_id,
-                arrival.pose,
-                messages[index] if replied else build(server_ms),
-                received_at=arrival.received_at,
-                replied=replied,
+                pose.seq,
+                pose.t,
+                arrival.received_at,
+                pose.x,
+                pose.z,
+                pose.yaw,
+                *wire[1:],
+                replied,
             )
         )
-    return messages
+    return frames
 
 
-def _frame_builder(frame: Frame, row: int, seq: int) -> Callable[[float], FrameMessage]:
-    return lambda server_ms: frame_message(frame, seq=seq, server_ms=server_ms, row=row)
+def _frame_builder(frame: Frame, row: int, seq: int) -> Callable[[float], WireFrame]:
+    return lambda server_ms: wire_frame(frame, seq=seq, server_ms=server_ms, row=row)
 
 
 class RateVerdict(Enum):

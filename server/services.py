@@ -21,6 +21,7 @@ from .auth import TokenCheck, load_tokens
 from .catalog import LayoutCatalog
 from .registry import ActiveSession, SessionRegistry
 from .settings import Settings
+from .stepper import SessionStepper
 from .storage import FrameRecorder, Store
 
 __all__ = ["Services"]
@@ -30,7 +31,8 @@ logger = logging.getLogger(__name__)
 
 @dataclass(eq=False)
 class Services:
-    """The database, the layout catalog, the sessions held, the frame recorder, the tokens."""
+    """The database, the layout catalog, the sessions held, the frame recorder, the
+    tokens, the stepper."""
 
     settings: Settings
     store: Store
@@ -38,6 +40,8 @@ class Services:
     registry: SessionRegistry
     recorder: FrameRecorder
     tokens: TokenCheck
+    #: Steps every headset with waiting poses as one batch per loop turn.
+    stepper: SessionStepper = field(default_factory=SessionStepper)
     _expiries: set[asyncio.Task[None]] = field(default_factory=set, init=False, repr=False)
 
     @classmethod

@@ -283,7 +283,7 @@ def test_advancing_sessions_together_gives_each_its_own_frames_and_records() -> 
             arrivals = [Arrival(p, 1.5) for p in chunk]
             expected = alone[i].advance(arrivals)
             work.append((session, arrivals, expected))
-        frames = advance_sessions([(s, a) for s, a, _ in work])
+        frames = [w.message() for w in advance_sessions([(s, a) for s, a, _ in work])]
         for (_, _, expected), frame in zip(work, frames, strict=True):
             assert _untimed(frame) == _untimed(expected)
     assert [len(r) for r in together_records] == [600] * len(setups)

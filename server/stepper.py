@@ -1,0 +1,100 @@
+"""Stepping every connected headset together, once per event-loop turn.
+
+A single-user engine step costs about 170 µs, almost all of it per numpy
+call rather than per user, and one more user in the same batch costs about
+3 µs. So instead of stepping each headset as its pose arrives, a connection
+hands its session to the :class:`SessionStepper`, which collects every
+session with waiting poses during one turn of the event loop and steps them
+at the start of the next with :func:`server.live.advance_sessions` (one
+batch per layout and controller). A lone headset waits for nothing: its step
+runs as soon as the loop has handled what was already ready.
+
+The stepper is synchronous code on the event loop: it never awaits, so a
+slow client cannot hold up the others; each connection sends its own frame.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Sequence
+from typing import Protocol
+
+from .convert import WireFrame
+from .live import Arrival, LiveSession, advance_sessions
+
+__all__ = ["SessionStepper", "Stepped"]
+
+logger = logging.getLogger(__name__)
+
+
+class Stepped(Protocol):
+    """What the stepper needs of a connection."""
+
+    @property
+    def session(self) -> LiveSession: ...
+
+    def take_pending(self) -> Sequence[Arrival]:
+        """The poses accepted since the last step, oldest first (emptied)."""
+
+    def deliver(self, frame: WireFrame) -> None:
+        """The frame answering the newest of those poses (the connection sends it)."""
+
+    def failed(self, exc: Exception) -> None:
+        """Stepping this connection's session raised; the session must end."""
+
+
+class SessionStepper:
+    """Collects connections with waiting poses and steps them as one batch."""
+
+    def __init__(self) -> None:
+        # A dict, not a set: connections are stepped in the order they asked.
+        self._waiting: dict[Stepped, None] = {}
+        self._scheduled = False
+        #: Batches run and sessions stepped so far (for logs and benchmarks).
+        self.batches = 0
+        self.stepped = 0
+
+    def request(self, client: Stepped) -> None:
+        """Step ``client`` soon (it has poses waiting); cheap to call per pose."""
+        self._waiting[client] = None
+        if not self._scheduled:
+            self._scheduled = True
+            asyncio.get_running_loop().call_soon(self._run)
+
+    def discard(self, client: Stepped) -> None:
+        """Forget a pending request (the connection is ending and steps its poses itself)."""
+        self._waiting.pop(client, None)
+
+    def _run(self) -> None:
+        self._scheduled = False
+        clients = list(self._waiting)
+        self._waiting.clear()
+        work = [(c, c.take_pending()) for c in clients]
+        work = [(c, arrivals) for c, arrivals in work if arrivals]
+        if not work:
+            return
+        self.batches += 1
+        self.stepped += len(work)
+        try:
+            frames = advance_sessions([(c.session, arrivals) for c, arrivals in work])
+        except Exception:
+            # A bug, by definition. One session's failure must not end the
+            # others, so each is stepped alone to find the culprit; a session
+            # the failed batch had already moved gets its pose again, a step
+            # of no motion, which is harmless because poses are absolute.
+            logger.exception("batched step failed; stepping %d sessions one by one", len(work))
+            self._run_alone(work)
+            return
+        for (client, _), frame in zip(work, frames, strict=True):
+            client.deliver(frame)
+
+    @staticmethod
+    def _run_alone(work: Sequence[tuple[Stepped, Sequence[Arrival]]]) -> None:
+        for client, arrivals in work:
+            try:
+                frame = advance_sessions([(client.session, arrivals)])[0]
+            except Exception as exc:
+                client.failed(exc)
+            else:
+                client.deliver(frame)
