@@ -16,6 +16,7 @@ import os
 import subprocess
 import sys
 import urllib.request
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -266,3 +267,26 @@ def test_frames_match_across_the_yaw_wrap_and_differ_in_reset_state() -> None:
 
 def test_metrics_columns_are_path_metrics() -> None:
     assert metrics_header().split() == [f.name for f in fields(PathMetrics)]
+
+
+def test_concurrent_headsets_each_walk_exactly_their_own_simulation(live_ws_url: str) -> None:
+    """Many headsets at once are stepped by the server as one batch per layout
+    and controller; every one of them must still get, frame by frame, what the
+    in-process simulation of its own path gives (replay_paths raises
+    ReplayMismatch at the first frame that differs)."""
+    jobs = [("paper-c", "arc", i) for i in range(4)] + [
+        ("paper-a", "s2c", 4),
+        ("paper-c", "apf", 5),
+    ]
+    layouts = {name: fetch_layout(live_ws_url, name) for name in ("paper-a", "paper-c")}
+
+    def replay(job: tuple[str, str, int]) -> int:
+        name, controller, index = job
+        layout = layouts[name]
+        specs = make_paths(layout, seed=9, indices=[index], n_waypoints=4, params=WalkerParams())
+        [replayed] = replay_paths(live_ws_url, layout, controller, specs, token=TEST_TOKEN)
+        return len(replayed.frames)
+
+    with ThreadPoolExecutor(len(jobs)) as pool:
+        frames = list(pool.map(replay, jobs))
+    assert all(n > 100 for n in frames)
