@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 from protocol.layout import MAX_ABS_COORDINATE
 from protocol.messages import (
     MAX_SEQ,
@@ -38,6 +40,7 @@ from protocol.messages import (
 )
 
 from .engine import Frame, ResetEvent
+from .geometry import FloatArray
 from .layouts import Pose
 
 __all__ = [
@@ -58,6 +61,7 @@ __all__ = [
     "rig_from_unity",
     "rig_to_unity",
     "wire_frame",
+    "wire_rows",
 ]
 
 _TWO_PI = 2.0 * math.pi
@@ -261,33 +265,81 @@ def _json_str(value: str | None) -> str:
     return "null" if value is None else f'"{value}"'
 
 
-def wire_frame(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> WireFrame:
-    """Row ``row`` of an engine :class:`~server.engine.Frame` in wire units.
+#: The reset fields of a frame without a reset.
+_NO_RESET_VALUES: tuple[ResetState, None, None, None] = ("none", None, None, None)
+#: Wire reset state by engine event value.
+_STATE_NAMES: tuple[ResetState, ...] = tuple(_RESET_STATES[e] for e in sorted(ResetEvent))
 
-    Gains stay physical/virtual on both sides; only curvature changes unit.
+
+def _normalise_yaws(yaw: FloatArray) -> FloatArray:
+    """:func:`normalise_yaw` of every element (the same arithmetic, so the same bits)."""
+    wrapped = np.mod(yaw, 360.0)
+    return np.where(wrapped >= 360.0, 0.0, wrapped) + 0.0
+
+
+WireRow = tuple[
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    ResetState,
+    float | None,
+    TurnDirection | None,
+    float | None,
+]
+
+
+def wire_rows(frame: Frame) -> list[WireRow]:
+    """Every row of an engine :class:`~server.engine.Frame` in wire units.
+
+    Each row is the :class:`WireFrame` fields from ``rig_x`` to
+    ``reset_progress``. Converted a column at a time, because a server builds
+    a row for every headset it steps. Gains stay physical/virtual on both
+    sides; only curvature changes unit.
     """
-    tx, ty, theta = frame.rig[row].tolist()
-    vx, vy = frame.virt_pos[row].tolist()
-    return WireFrame(
-        seq,
-        tx,
-        ty,
-        normalise_yaw(-math.degrees(theta)),
-        vx,
-        vy,
-        heading_to_yaw(float(frame.virt_heading[row])),
-        float(frame.translation[row]),
-        float(frame.rotation[row]),
-        curvature_to_wire(float(frame.curvature[row])),
-        float(frame.alignment[row]),
-        *_reset_values(
-            int(frame.reset[row]),
-            float(frame.reset_target[row]),
-            float(frame.reset_direction[row]),
-            float(frame.reset_progress[row]),
-        ),
-        server_ms,
+    rig = frame.rig
+    columns = zip(
+        rig[:, 0].tolist(),
+        rig[:, 1].tolist(),
+        _normalise_yaws(-np.degrees(rig[:, 2])).tolist(),
+        frame.virt_pos[:, 0].tolist(),
+        frame.virt_pos[:, 1].tolist(),
+        _normalise_yaws(90.0 - np.degrees(frame.virt_heading)).tolist(),
+        frame.translation.tolist(),
+        frame.rotation.tolist(),
+        np.degrees(frame.curvature).tolist(),
+        frame.alignment.tolist(),
+        strict=True,
     )
+    events: list[int] = frame.reset.tolist()
+    if not any(events):
+        return [(*values, *_NO_RESET_VALUES) for values in columns]
+    targets = _normalise_yaws(90.0 - np.degrees(frame.reset_target)).tolist()
+    directions = frame.reset_direction.tolist()
+    progress = np.minimum(np.maximum(frame.reset_progress, 0.0), 1.0).tolist()
+    return [
+        (*values, *_NO_RESET_VALUES)
+        if event == 0
+        else (
+            *values,
+            _STATE_NAMES[event],
+            targets[i],
+            direction_to_wire(directions[i]),
+            progress[i],
+        )
+        for i, (values, event) in enumerate(zip(columns, events, strict=True))
+    ]
+
+
+def wire_frame(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> WireFrame:
+    """Row ``row`` of an engine frame as a :class:`WireFrame`."""
+    return WireFrame(seq, *wire_rows(frame)[row], server_ms)
 
 
 def frame_message(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> FrameMessage:

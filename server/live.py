@@ -54,9 +54,9 @@ from .convert import (
     initial_wire_frame,
     pose_from_unity,
     pose_to_unity,
-    wire_frame,
+    wire_rows,
 )
-from .engine import EngineParams, Frame, SessionEngine
+from .engine import EngineParams, SessionEngine
 from .errors import ArcRdwError, ControllerError
 from .layouts import Layout, Pose
 from .records import FrameRecord
@@ -409,11 +409,12 @@ def advance_sessions(
     price of one. Each session's frames and recording are exactly those of
     advancing it alone. Frames come as :class:`~server.convert.WireFrame`
     (what the server sends, without building a validated message per pose);
-    ``server_ms`` is the time spent on the whole call.
+    ``server_ms`` is the time from the start of the call to the frame's
+    being built, batch-mates included.
     """
     start = time.perf_counter()
-    replies: list[Callable[[float], WireFrame] | None] = [None] * len(work)
-    records: list[tuple[int, Arrival, bool, Callable[[float], WireFrame]]] = []
+    replies: list[WireFrame | None] = [None] * len(work)
+    records: list[tuple[int, Arrival, bool, WireFrame]] = []
     for depth in range(max(len(arrivals) for _, arrivals in work)):
         groups: dict[tuple[object, ...], list[tuple[int, Arrival, bool, _Step]]] = {}
         for index, (session, arrivals) in enumerate(work):
@@ -425,10 +426,11 @@ def advance_sessions(
             if isinstance(step, _Step):
                 groups.setdefault(step.engine.key(), []).append((index, arrival, replied, step))
                 continue
+            wire = step(_elapsed_ms(start))
             if replied:
-                replies[index] = step
+                replies[index] = wire
             if session._sink is not None:
-                records.append((index, arrival, replied, step))
+                records.append((index, arrival, replied, wire))
         for members in groups.values():
             steps = [m[3] for m in members]
             frame = SessionEngine.step_together(
@@ -437,25 +439,16 @@ def advance_sessions(
                 np.array([s.heading for s in steps]),
                 dt=np.array([s.dt for s in steps]),
             )
-            for row, (index, arrival, replied, _) in enumerate(members):
-                session = work[index][0]
-                if not replied and session._sink is None:
-                    continue
-                build = _frame_builder(frame, row, arrival.pose.seq)
+            server_ms = _elapsed_ms(start)
+            for (index, arrival, replied, _), row in zip(members, wire_rows(frame), strict=True):
+                wire = WireFrame(arrival.pose.seq, *row, server_ms)
                 if replied:
-                    replies[index] = build
-                if session._sink is not None:
-                    records.append((index, arrival, replied, build))
-    server_ms = (time.perf_counter() - start) * 1e3
-    frames: list[WireFrame] = []
-    for (session, _), reply in zip(work, replies, strict=True):
-        assert reply is not None, "every session gets a frame for its newest pose"
-        session.frames += 1
-        frames.append(reply(server_ms))
-    for index, arrival, replied, build in records:
+                    replies[index] = wire
+                if work[index][0]._sink is not None:
+                    records.append((index, arrival, replied, wire))
+    for index, arrival, replied, wire in records:
         session = work[index][0]
         assert session._sink is not None
-        wire = frames[index] if replied else build(server_ms)
         pose = arrival.pose
         session._sink(
             FrameRecord(
@@ -470,11 +463,16 @@ def advance_sessions(
                 replied,
             )
         )
+    frames: list[WireFrame] = []
+    for (session, _), reply in zip(work, replies, strict=True):
+        assert reply is not None, "every session gets a frame for its newest pose"
+        session.frames += 1
+        frames.append(reply)
     return frames
 
 
-def _frame_builder(frame: Frame, row: int, seq: int) -> Callable[[float], WireFrame]:
-    return lambda server_ms: wire_frame(frame, seq=seq, server_ms=server_ms, row=row)
+def _elapsed_ms(start: float) -> float:
+    return (time.perf_counter() - start) * 1e3
 
 
 class RateVerdict(Enum):
