@@ -11,21 +11,34 @@ converting anything.
 This module is plain Python on purpose: :mod:`server.live` produces records
 without knowing about a database, and :mod:`server.storage` stores them
 without knowing about the engine.
+
+A record is a :class:`~typing.NamedTuple` because one is built for every
+pose a server steps: it *is* the positional row the database insert takes
+(its fields are the columns, in :data:`FRAME_RECORD_FIELDS` order), so
+recording a pose costs one tuple and no conversion. Like any tuple it is
+immutable and compares by value, also with a plain tuple of the same values.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 from protocol.messages import FrameMessage, Gains, PoseMessage, ResetStatus, UnityPose
 
 __all__ = ["FRAME_RECORD_FIELDS", "FrameRecord"]
 
 
-@dataclass(frozen=True, slots=True)
-class FrameRecord:
-    """One stepped pose and the frame computed for it, in wire units."""
+class FrameRecord(NamedTuple):
+    """One stepped pose and the frame computed for it, in wire units.
+
+    Built by :meth:`of` on the hot path, by keyword, or positionally from a
+    database row (``FrameRecord(*values)``).
+
+    >>> r = FrameRecord("s", 7, 0.1, 1.7e9, 1.0, 2.0, 90.0, 0.0, 0.0, 0.0, 1.0, 2.0, 90.0,
+    ...                 1.0, 1.0, 0.0, 0.0, "none", None, None, None, 0.2, True)
+    >>> r.seq, r.pose().yaw, r.as_row()["replied"], len(r) == len(FRAME_RECORD_FIELDS)
+    (7, 90.0, True, True)
+    """
 
     session_id: str
     seq: int
@@ -66,30 +79,39 @@ class FrameRecord:
         replied: bool,
     ) -> FrameRecord:
         """The record of ``pose`` and the ``frame`` computed for it."""
-        return cls(
-            session_id=session_id,
-            seq=pose.seq,
-            t=pose.t,
-            received_at=received_at,
-            pose_x=pose.x,
-            pose_z=pose.z,
-            pose_yaw=pose.yaw,
-            rig_x=frame.rig.x,
-            rig_z=frame.rig.z,
-            rig_yaw=frame.rig.yaw,
-            virtual_x=frame.virtual.x,
-            virtual_z=frame.virtual.z,
-            virtual_yaw=frame.virtual.yaw,
-            translation=frame.gains.translation,
-            rotation=frame.gains.rotation,
-            curvature=frame.gains.curvature,
-            alignment=frame.alignment,
-            reset_state=frame.reset.state,
-            reset_target_yaw=frame.reset.target_yaw,
-            reset_direction=frame.reset.direction,
-            reset_progress=frame.reset.progress,
-            server_ms=frame.server_ms,
-            replied=replied,
+        rig = frame.rig
+        virtual = frame.virtual
+        gains = frame.gains
+        reset = frame.reset
+        # tuple.__new__ with the values in field order: what the generated
+        # keyword __new__ ends up doing, without the call's argument binding.
+        return _new_tuple(
+            cls,
+            (
+                session_id,
+                pose.seq,
+                pose.t,
+                received_at,
+                pose.x,
+                pose.z,
+                pose.yaw,
+                rig.x,
+                rig.z,
+                rig.yaw,
+                virtual.x,
+                virtual.z,
+                virtual.yaw,
+                gains.translation,
+                gains.rotation,
+                gains.curvature,
+                frame.alignment,
+                reset.state,
+                reset.target_yaw,
+                reset.direction,
+                reset.progress,
+                frame.server_ms,
+                replied,
+            ),
         )
 
     def pose(self) -> PoseMessage:
@@ -121,8 +143,10 @@ class FrameRecord:
 
     def as_row(self) -> dict[str, Any]:
         """Column name to value, for a bulk insert or a JSON line."""
-        return {name: getattr(self, name) for name in FRAME_RECORD_FIELDS}
+        return dict(zip(FRAME_RECORD_FIELDS, self, strict=True))
 
+
+_new_tuple = tuple.__new__
 
 #: Field names in order: the columns of the frames table and of the CSV export.
-FRAME_RECORD_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(FrameRecord))
+FRAME_RECORD_FIELDS: tuple[str, ...] = FrameRecord._fields

@@ -1,28 +1,42 @@
 """Writing frame rows in batches, off the hot path.
 
 The WebSocket endpoint calls :meth:`FrameRecorder.append` for every stepped
-pose; that only appends to an in-memory list. A background task writes the
-list with one ``executemany`` per batch whenever ``batch_size`` rows are
-waiting or ``flush_interval`` has passed, and a session that ends calls
-:meth:`FrameRecorder.flush` so its rows are in the database before its
+pose; that only appends to an in-memory buffer. A background task writes the
+buffer with one ``executemany`` per transaction whenever ``batch_size`` rows
+are waiting (leaving a partial batch for later), and everything once
+``flush_interval`` has passed without a full batch; a session that ends
+calls :meth:`FrameRecorder.flush` so its rows are in the database before its
 session row is completed.
 
 Loss bound: a crash (``kill -9``, power cut) loses the rows still in memory,
 which is at most one batch: fewer than ``batch_size`` rows, and none older
 than ``flush_interval`` (plus the batch being written at that moment). A
 graceful shutdown loses nothing: every session is closed and the buffer is
-flushed before the database is closed. If the database falls behind, the
-buffer is capped at ``max_buffer`` rows and the oldest are dropped, so a
-stalled disk cannot exhaust memory; drops are logged and counted.
+flushed before the database is closed, and :meth:`FrameRecorder.stop` lets a
+write in progress finish instead of cancelling it.
+
+Memory bound: at most ``max_buffer`` rows wait in memory (plus the batch being
+written). A row is a :class:`~server.records.FrameRecord`, about 0.7 kB
+with its values, so the default 100,000 rows is some 70 MB, ten seconds of a
+server taking 10,000 poses a second. A server that steps poses can also write
+them: writing a row costs a fraction of stepping it (``bench/recorder.py``),
+so the buffer fills when the database stalls (a full or hung disk, a lost
+Postgres connection), not because the server is busy. Then the **oldest**
+rows are dropped, one per row appended, so the newest ``max_buffer`` rows are
+kept and memory stays flat; drops are counted in :attr:`FrameRecorder.dropped`
+and logged, the first at once, then at most one line per
+``_DROP_LOG_INTERVAL_S``, and a last line for the rest when the buffer has
+drained. A batch the database refuses is dropped too (logged with its error)
+rather than retried forever.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 import math
 import time
+from collections import deque
 
 from ..records import FrameRecord
 from .store import Store
@@ -51,12 +65,14 @@ class FrameRecorder:
         self._store = store
         self._batch_size = batch_size
         self._interval = flush_interval
-        self._max_buffer = max(max_buffer, batch_size)
-        self._buffer: list[FrameRecord] = []
+        #: Most rows held in memory (never less than one batch).
+        self.max_buffer = max(max_buffer, batch_size)
+        self._buffer: deque[FrameRecord] = deque()
         self._wake = asyncio.Event()
         self._lock = asyncio.Lock()
         self._task: asyncio.Task[None] | None = None
-        #: Rows written and rows dropped (buffer overflow or failed writes) so far.
+        self._stopping = False
+        #: Rows written, and rows dropped (buffer overflow or failed writes), so far.
         self.written = 0
         self.dropped = 0
         self._unlogged_drops = 0
@@ -70,64 +86,97 @@ class FrameRecorder:
     def append(self, record: FrameRecord) -> None:
         """Queue one row (never blocks, never touches the database)."""
         buffer = self._buffer
+        if len(buffer) >= self.max_buffer:
+            buffer.popleft()
+            self._dropped_oldest()
         buffer.append(record)
-        if len(buffer) > self._max_buffer:
-            excess = len(buffer) - self._max_buffer
-            del buffer[:excess]
-            self.dropped += excess
-            self._unlogged_drops += excess
-            now = time.monotonic()
-            # At most one line per interval: a line per dropped row would add
-            # work to a server that is already behind (a soak logged 51,000).
-            if now - self._last_drop_log >= _DROP_LOG_INTERVAL_S:
-                logger.warning(
-                    "frame recorder buffer full: dropped %d oldest rows (%d in total)",
-                    self._unlogged_drops,
-                    self.dropped,
-                )
-                self._unlogged_drops = 0
-                self._last_drop_log = now
         if len(buffer) >= self._batch_size:
             self._wake.set()
+
+    def _dropped_oldest(self) -> None:
+        self.dropped += 1
+        self._unlogged_drops += 1
+        now = time.monotonic()
+        # At most one line per interval: a line per dropped row would add work
+        # to a server that is already behind (a soak logged 51,000).
+        if now - self._last_drop_log >= _DROP_LOG_INTERVAL_S:
+            self._log_drops(now)
+
+    def _log_drops(self, now: float) -> None:
+        logger.warning(
+            "frame recorder buffer full: dropped %d oldest rows (%d in total)",
+            self._unlogged_drops,
+            self.dropped,
+        )
+        self._unlogged_drops = 0
+        self._last_drop_log = now
 
     def start(self) -> None:
         """Start the background flusher (call from a running event loop)."""
         if self._task is None:
+            self._stopping = False
             self._task = asyncio.create_task(self._run(), name="frame-recorder")
 
     async def stop(self) -> None:
-        """Stop the flusher and write everything still buffered."""
+        """Stop the flusher and write everything still buffered.
+
+        A write in progress is finished, not cancelled: cancelling it would
+        lose its batch, which is already out of the buffer.
+        """
         if self._task is not None:
-            self._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
+            self._stopping = True
+            self._wake.set()
+            try:
                 await self._task
-            self._task = None
+            finally:
+                self._task = None
         await self.flush()
 
     async def flush(self) -> None:
-        """Write every buffered row now, one ``executemany`` per batch."""
+        """Write every row buffered now (rows appended meanwhile may wait)."""
+        await self._write(everything=True)
+
+    async def _write(self, *, everything: bool) -> None:
+        """Write the buffer in transactions of up to CATCH_UP_ROWS rows.
+
+        ``everything``: until the rows buffered at the call are written;
+        otherwise while at least a batch is waiting, leaving a partial batch
+        for later. Either way a write never chases the rows that arrive
+        while it runs one small transaction after another, which on a busy
+        server cost a transaction per few rows.
+        """
         async with self._lock:
-            while self._buffer:
+            buffer = self._buffer
+            popleft = buffer.popleft
+            owed = len(buffer) if everything else 0
+            while buffer and (owed > 0 or len(buffer) >= self._batch_size):
                 # Behind (more than a batch waiting): write up to CATCH_UP_ROWS in
                 # one transaction. A write's cost on a busy server is mostly its
                 # round trips through the event loop, not its rows, so fixed
                 # batches fell behind under load (a soak of 20 headsets at 90 Hz
                 # on two cores dropped 5 % of its rows) while larger ones keep up.
-                size = min(max(self._batch_size, len(self._buffer)), CATCH_UP_ROWS)
-                batch = self._buffer[:size]
-                del self._buffer[:size]
+                batch = [popleft() for _ in range(min(len(buffer), CATCH_UP_ROWS))]
+                owed -= len(batch)
                 try:
-                    await self._store.insert_frames([r.as_row() for r in batch])
+                    await self._store.insert_frames(batch)
                 except Exception:
                     # A failed batch must not wedge the recorder or retry forever.
                     self.dropped += len(batch)
                     logger.exception("frame recorder: dropped a batch of %d rows", len(batch))
                 else:
                     self.written += len(batch)
+            if self._unlogged_drops and len(buffer) < self._batch_size:
+                # Caught up after an overflow: report the drops not logged yet.
+                self._log_drops(time.monotonic())
 
     async def _run(self) -> None:
-        while True:
-            with contextlib.suppress(TimeoutError):
+        while not self._stopping:
+            try:
                 await asyncio.wait_for(self._wake.wait(), timeout=self._interval)
-            self._wake.clear()
-            await self.flush()
+            except TimeoutError:
+                # Quiet for flush_interval: write the partial batch too, so no
+                # row waits longer than that.
+                await self._write(everything=True)
+            else:
+                self._wake.clear()
+                await self._write(everything=False)

@@ -10,17 +10,24 @@ locked" instead of waiting when a deferred transaction must upgrade: the
 soak benchmark (50 headsets connecting at once) lost session starts that
 way. Waiting on an asyncio lock costs nothing and never fails; Postgres,
 with real concurrent writers, takes no lock.
+
+Frame rows, the one write on the hot path, skip the ORM: they go to the
+driver as one ``executemany`` of positional tuples (see :class:`_FrameInsert`),
+which costs about a third of the CPU per row of an ORM bulk insert of dicts
+(``bench/recorder.py``).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
-from collections.abc import AsyncIterator, Sequence
+from collections.abc import AsyncIterator, Mapping, Sequence
 from datetime import datetime
+from operator import itemgetter
 from typing import Any
 
-from sqlalchemy import delete, func, insert, select, update
+from sqlalchemy import Boolean, Float, Integer, String, delete, func, insert, select, update
+from sqlalchemy.engine import Dialect
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
@@ -40,6 +47,69 @@ class DuplicateLayout(ArcRdwError):
     """Raised when a layout is inserted under a name that is taken."""
 
 
+#: Column types whose values (str, int, float, bool, None) every driver binds
+#: as they are, so frame rows can skip SQLAlchemy's bind processing. (On SQLite
+#: its processors for these turn an int into a float, which a REAL column does
+#: anyway, and check that a Boolean is a bool before storing it as 0 or 1, as
+#: sqlite3 stores a bool; a record's ``replied`` is always a bool.) A column of
+#: another type (a TypeDecorator, a date) makes :class:`_FrameInsert` refuse
+#: to start rather than bind its values wrongly.
+_PLAIN_TYPES = (String, Integer, Float, Boolean)
+
+
+class _FrameInsert:
+    """The frames INSERT for one dialect, built once, and its parameters' shape.
+
+    The statement is SQLAlchemy's own ``insert(frames)`` compiled for the
+    dialect, so the placeholders are right for any driver (``?`` for
+    aiosqlite, ``$1`` for asyncpg, ``%(name)s`` for psycopg); it is then run
+    with ``exec_driver_sql``, which hands the rows to the driver's
+    ``executemany`` untouched. A positional dialect gets tuples in the
+    statement's column order (a :class:`FrameRecord` as it is, when that is
+    :data:`FRAME_RECORD_FIELDS` order), a named one gets dicts.
+    """
+
+    def __init__(self, dialect: Dialect) -> None:
+        table = FrameRow.metadata.tables[FrameRow.__tablename__]
+        columns = {column.name: column for column in table.columns}
+        if set(columns) != set(FRAME_RECORD_FIELDS):
+            raise RuntimeError("the frames table and FrameRecord have different columns")
+        for name, column in columns.items():
+            if not isinstance(column.type, _PLAIN_TYPES):
+                raise RuntimeError(f"frames.{name} needs bind processing; extend _FrameInsert")
+        compiled = insert(table).compile(dialect=dialect)
+        self.sql = str(compiled)
+        self.positional = bool(compiled.positional)
+        order = tuple(compiled.positiontup or ()) if self.positional else tuple(compiled.binds)
+        if set(order) != set(FRAME_RECORD_FIELDS) or len(order) != len(FRAME_RECORD_FIELDS):
+            raise RuntimeError(f"unexpected parameters in {self.sql!r}: {order}")
+        #: Column names in the statement's parameter order.
+        self.order = order
+        #: A record or tuple (FRAME_RECORD_FIELDS order) to the statement's order;
+        #: None when they agree.
+        index = [FRAME_RECORD_FIELDS.index(name) for name in order]
+        self._reorder = None if index == list(range(len(index))) else itemgetter(*index)
+        self._from_mapping = itemgetter(*order)
+
+    def parameters(
+        self, rows: Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]
+    ) -> Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]:
+        """``rows`` as the driver's executemany takes them (no copy in the usual case)."""
+        if isinstance(rows[0], Mapping):
+            mappings: Sequence[Mapping[str, Any]] = rows  # type: ignore[assignment]
+            if not self.positional:
+                return mappings
+            get = self._from_mapping
+            return [get(row) for row in mappings]
+        tuples: Sequence[Sequence[Any]] = rows  # type: ignore[assignment]
+        if not self.positional:
+            return [dict(zip(FRAME_RECORD_FIELDS, row, strict=True)) for row in tuples]
+        if self._reorder is None:
+            return tuples
+        reorder = self._reorder
+        return [reorder(row) for row in tuples]
+
+
 class Store:
     """The database, opened by :meth:`open` and closed by :meth:`close`."""
 
@@ -49,6 +119,7 @@ class Store:
         self._write_lock: contextlib.AbstractAsyncContextManager[Any] = (
             asyncio.Lock() if engine.dialect.name == "sqlite" else contextlib.nullcontext()
         )
+        self._frame_insert = _FrameInsert(engine.dialect)
 
     @contextlib.asynccontextmanager
     async def _write(self) -> AsyncIterator[AsyncSession]:
@@ -151,12 +222,23 @@ class Store:
             return await db.get(SessionRow, session_id)
 
     # -------------------------------------------------------------- frames
-    async def insert_frames(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Insert frame rows in one executemany."""
+    async def insert_frames(
+        self, rows: Sequence[FrameRecord] | Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]
+    ) -> None:
+        """Insert frame rows in one transaction, one driver ``executemany``.
+
+        ``rows`` are :class:`FrameRecord` instances (or tuples of the same
+        values in :data:`FRAME_RECORD_FIELDS` order), or all mappings of
+        column name to value (``FrameRecord.as_row()``). Values go to the
+        driver as they are (str, int, float, bool or None, as a record holds
+        them), without SQLAlchemy's type processing; see ``_PLAIN_TYPES``.
+        """
         if not rows:
             return
-        async with self._write() as db:
-            await db.execute(insert(FrameRow), list(rows))
+        frame_insert = self._frame_insert
+        parameters = frame_insert.parameters(rows)
+        async with self._write_lock, self.engine.begin() as connection:
+            await connection.exec_driver_sql(frame_insert.sql, parameters)
 
     async def iter_frames(self, session_id: str) -> AsyncIterator[FrameRecord]:
         """A session's frame rows in ``seq`` order, read page by page."""
@@ -166,8 +248,9 @@ class Store:
             # stream, and a query cancelled half-way can leave its pooled
             # connection unusable; the page is cheap to finish instead.
             page = await asyncio.shield(self._frame_page(session_id, after))
+            make = FrameRecord._make
             for values in page:
-                yield FrameRecord(*values)
+                yield make(values)
             if len(page) < _FRAME_PAGE:
                 return
             after = page[-1][1]  # seq

@@ -1,0 +1,353 @@
+"""Frame recording: what goes into the database is exactly what was recorded.
+
+A :class:`FrameRecord` per stepped pose goes through :class:`FrameRecorder`
+into ``Store.insert_frames`` and comes back from ``Store.iter_frames``; these
+tests hold the observable contract: every field round-trips exactly (value
+and type, None and bool included), rows come back in ``seq`` order per
+session, an overflowing buffer drops the oldest rows and says so, and
+stopping the recorder writes everything, even mid-write.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import random
+from collections.abc import Awaitable, Callable
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import pytest
+from sqlalchemy.dialects import postgresql, sqlite
+
+from protocol.messages import FrameMessage, PoseMessage
+from server.records import FRAME_RECORD_FIELDS, FrameRecord
+from server.settings import Settings
+from server.storage import FrameRecorder, FrameRow, SessionRow, Store
+from server.storage.store import _FrameInsert
+
+
+def session_row(session_id: str) -> SessionRow:
+    return SessionRow(
+        id=session_id,
+        layout_name="paper-a",
+        layout_digest="0" * 64,
+        controller_name="arc",
+        controller_params="{}",
+        virtual_start_x=0.0,
+        virtual_start_z=0.0,
+        virtual_start_yaw=0.0,
+        started_at=datetime.now(UTC),
+        frame_count=0,
+    )
+
+
+#: Floats that a careless conversion would change: repeating binary fractions,
+#: the extremes of a double, integral values (must stay float, not int).
+AWKWARD_FLOATS = [
+    0.1 + 0.2,
+    1 / 3,
+    359.9999999999,
+    5e-324,
+    1.7976931348623157e308,
+    -1e-300,
+    2.0,
+    0.0,
+    2.0**53 + 2,
+]
+
+
+def varied_records(session_id: str, n: int, *, seed: int = 1) -> list[FrameRecord]:
+    """``n`` records with every column exercised: nulls, both bools, awkward floats."""
+    rng = random.Random(seed)
+    out = []
+    for seq in range(n):
+        floats = [rng.choice(AWKWARD_FLOATS) if rng.random() < 0.3 else rng.uniform(-1e3, 1e3)]
+        floats += [rng.uniform(-50, 50) for _ in range(15)]
+        resetting = seq % 5 in (1, 2)
+        out.append(
+            FrameRecord(
+                session_id,
+                seq * 7 + 2**40,  # BigInteger: beyond 32 bits
+                *floats[:15],
+                reset_state="progress" if resetting else "none",
+                reset_target_yaw=floats[15] if resetting else None,
+                reset_direction=("clockwise", "counterclockwise")[seq % 2] if resetting else None,
+                reset_progress=rng.random() if resetting else None,
+                server_ms=rng.choice(AWKWARD_FLOATS),
+                replied=rng.random() < 0.5,
+            )
+        )
+    return out
+
+
+def exact(record: FrameRecord) -> list[tuple[str, type, str]]:
+    """A record as (field, type, repr) triples: 1 == 1.0 == True would hide a change."""
+    values = [getattr(record, name) for name in FRAME_RECORD_FIELDS]
+    return [(name, type(v), repr(v)) for name, v in zip(FRAME_RECORD_FIELDS, values, strict=True)]
+
+
+def with_store(
+    tmp_path: Path, scenario: Callable[[Store], Awaitable[None]], *sessions: str
+) -> None:
+    async def run() -> None:
+        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        try:
+            for session_id in sessions:
+                await store.insert_session(session_row(session_id))
+            await scenario(store)
+        finally:
+            await store.close()
+
+    asyncio.run(run())
+
+
+async def stored(store: Store, session_id: str) -> list[FrameRecord]:
+    return [r async for r in store.iter_frames(session_id)]
+
+
+def test_frame_record_api() -> None:
+    pose = PoseMessage(seq=3, t=0.5, x=1.25, z=-2.0, yaw=90.0)
+    frame = FrameMessage.model_validate(
+        {
+            "seq": 3,
+            "rig": {"x": 0.5, "z": 0.25, "yaw": 12.0},
+            "virtual": {"x": 1.0, "z": 2.0, "yaw": 180.0},
+            "gains": {"translation": 0.86, "rotation": 1.24, "curvature": 7.5},
+            "alignment": 0.3,
+            "reset": {
+                "state": "progress",
+                "target_yaw": 252.0,
+                "direction": "clockwise",
+                "progress": 0.5,
+            },
+            "server_ms": 0.2,
+        }
+    )
+    record = FrameRecord.of("s", pose, frame, received_at=1.7e9, replied=True)
+    assert (record.session_id, record.seq, record.received_at, record.replied) == (
+        "s",
+        3,
+        1.7e9,
+        True,
+    )
+    assert record.pose() == pose
+    assert record.frame() == frame
+    row = record.as_row()
+    assert list(row) == list(FRAME_RECORD_FIELDS)
+    assert FrameRecord(**row) == record
+    assert FrameRecord(*record) == record
+    # The columns of the table are the record's fields, in order.
+    assert [c.name for c in FrameRow.__table__.columns] == list(FRAME_RECORD_FIELDS)
+    with pytest.raises(AttributeError):
+        record.seq = 4  # type: ignore[misc]
+
+
+def test_every_field_round_trips_exactly(tmp_path: Path) -> None:
+    records = varied_records("s-exact", 600)
+    assert {r.replied for r in records} == {True, False}
+    assert any(r.reset_progress is None for r in records)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=64, flush_interval=60.0)
+        recorder.start()
+        for record in records:
+            recorder.append(record)
+        await recorder.stop()
+        assert (recorder.written, recorder.dropped, recorder.pending) == (600, 0, 0)
+        got = await stored(store, "s-exact")
+        assert [exact(r) for r in got] == [exact(r) for r in records]
+        assert all(type(r) is FrameRecord for r in got)
+
+    with_store(tmp_path, scenario, "s-exact")
+
+
+def test_rows_come_back_in_seq_order_per_session(tmp_path: Path) -> None:
+    a = varied_records("s-a", 300, seed=2)
+    b = varied_records("s-b", 200, seed=3)
+    arrivals = a + b
+    random.Random(4).shuffle(arrivals)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=50, flush_interval=60.0)
+        for record in arrivals:
+            recorder.append(record)
+        await recorder.flush()
+        assert [exact(r) for r in await stored(store, "s-a")] == [exact(r) for r in a]
+        assert [exact(r) for r in await stored(store, "s-b")] == [exact(r) for r in b]
+
+    with_store(tmp_path, scenario, "s-a", "s-b")
+
+
+def test_insert_frames_takes_records_tuples_and_dicts(tmp_path: Path) -> None:
+    records = varied_records("s-kinds", 30, seed=5)
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(records[:10])
+        await store.insert_frames([tuple(r) for r in records[10:20]])
+        await store.insert_frames([r.as_row() for r in records[20:]])
+        await store.insert_frames([])
+        assert [exact(r) for r in await stored(store, "s-kinds")] == [exact(r) for r in records]
+
+    with_store(tmp_path, scenario, "s-kinds")
+
+
+def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    records = varied_records("s-full", 50, seed=6)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=5, flush_interval=60.0, max_buffer=20)
+        for record in records:  # no flusher running: the database "stalls"
+            recorder.append(record)
+            assert recorder.pending <= 20
+        assert (recorder.pending, recorder.dropped) == (20, 30)
+        await recorder.flush()
+        assert (recorder.written, recorder.dropped, recorder.pending) == (20, 30, 0)
+        # The newest rows are kept, none is duplicated or reordered.
+        assert [exact(r) for r in await stored(store, "s-full")] == [exact(r) for r in records[30:]]
+
+    with caplog.at_level(logging.WARNING, logger="server.storage.recorder"):
+        with_store(tmp_path, scenario, "s-full")
+    lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
+    # The first drop at once, the rest (within the rate limit) once caught up.
+    assert lines == [
+        "frame recorder buffer full: dropped 1 oldest rows (1 in total)",
+        "frame recorder buffer full: dropped 29 oldest rows (30 in total)",
+    ]
+
+
+def test_a_failed_batch_is_counted_and_the_next_one_written(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    records = varied_records("s-fail", 10, seed=7)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=5, flush_interval=60.0)
+        for record in records[:5]:
+            recorder.append(record)
+        recorder.append(records[0])  # duplicate key: this batch fails
+        await recorder.flush()
+        for record in records[5:]:
+            recorder.append(record)
+        await recorder.flush()
+        assert (recorder.written, recorder.dropped) == (5, 6)
+        assert [r.seq for r in await stored(store, "s-fail")] == [r.seq for r in records[5:]]
+
+    with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
+        with_store(tmp_path, scenario, "s-fail")
+    assert "dropped a batch of 6 rows" in caplog.text
+
+
+class SlowStore(Store):
+    """A Store whose frame writes wait for the test's go-ahead."""
+
+    def __init__(self, store: Store) -> None:
+        super().__init__(store.engine)
+        self.writing = asyncio.Event()
+        self.go = asyncio.Event()
+        self.batches: list[int] = []
+
+    async def insert_frames(self, rows: Any) -> None:
+        self.writing.set()
+        await self.go.wait()
+        await super().insert_frames(rows)
+        self.batches.append(len(rows))
+
+
+def test_stop_finishes_a_write_in_progress_and_writes_everything(tmp_path: Path) -> None:
+    records = varied_records("s-stop", 700, seed=8)
+
+    async def scenario(store: Store) -> None:
+        slow = SlowStore(store)
+        recorder = FrameRecorder(slow, batch_size=100, flush_interval=60.0)
+        recorder.start()
+        for record in records[:300]:
+            recorder.append(record)
+        await asyncio.wait_for(slow.writing.wait(), 5)  # the flusher is mid-write
+        for record in records[300:]:
+            recorder.append(record)
+        stopping = asyncio.create_task(recorder.stop())
+        await asyncio.sleep(0.05)
+        assert not stopping.done()  # waits for the write rather than cancelling it
+        slow.go.set()
+        await asyncio.wait_for(stopping, 10)
+        assert (recorder.written, recorder.dropped, recorder.pending) == (700, 0, 0)
+        assert [exact(r) for r in await stored(store, "s-stop")] == [exact(r) for r in records]
+
+    with_store(tmp_path, scenario, "s-stop")
+
+
+def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Path) -> None:
+    """Rows trickling in while it writes do not make it write a few rows at a time,
+    and fewer than a batch stays in memory (the crash-loss bound)."""
+    records = varied_records("s-cadence", 250, seed=9)
+
+    async def scenario(store: Store) -> None:
+        slow = SlowStore(store)
+        slow.go.set()
+        recorder = FrameRecorder(slow, batch_size=100, flush_interval=60.0)
+        recorder.start()
+        try:
+            for record in records:
+                recorder.append(record)
+                await asyncio.sleep(0.001)  # rows trickle in while the flusher writes
+            deadline = asyncio.get_running_loop().time() + 10
+            while recorder.pending >= 100 and asyncio.get_running_loop().time() < deadline:
+                await asyncio.sleep(0.01)
+            await asyncio.sleep(0.05)
+            assert recorder.written + recorder.pending == 250
+            assert recorder.pending < 100  # a partial batch may wait (flush_interval is 60 s)
+            assert all(n >= 100 for n in slow.batches), slow.batches
+        finally:
+            await recorder.stop()
+        assert (recorder.written, recorder.pending) == (250, 0)
+        assert [exact(r) for r in await stored(store, "s-cadence")] == [exact(r) for r in records]
+
+    with_store(tmp_path, scenario, "s-cadence")
+
+
+def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> None:
+    records = varied_records("s-quiet", 30, seed=10)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=100, flush_interval=0.1)
+        recorder.start()
+        try:
+            for record in records:
+                recorder.append(record)
+            deadline = asyncio.get_running_loop().time() + 10
+            while recorder.written < 30 and asyncio.get_running_loop().time() < deadline:
+                await asyncio.sleep(0.01)
+            assert (recorder.written, recorder.pending) == (30, 0)  # no flush() called
+            assert [exact(r) for r in await stored(store, "s-quiet")] == [exact(r) for r in records]
+        finally:
+            await recorder.stop()
+
+    with_store(tmp_path, scenario, "s-quiet")
+
+
+@pytest.mark.parametrize(
+    ("dialect", "placeholder", "shape"),
+    [
+        (sqlite.aiosqlite.dialect(), "?", tuple),
+        (postgresql.asyncpg.dialect(), "$23", tuple),
+        (postgresql.psycopg.dialect(), "%(replied)s", dict),
+    ],
+    ids=["aiosqlite", "asyncpg", "psycopg"],
+)
+def test_frame_insert_follows_the_dialect(dialect: Any, placeholder: str, shape: type) -> None:
+    """The statement is compiled for the engine's dialect, not written for SQLite."""
+    frame_insert = _FrameInsert(dialect)
+    assert frame_insert.sql.startswith("INSERT INTO frames (session_id, seq, t,")
+    assert placeholder in frame_insert.sql
+    record = varied_records("s", 1)[0]
+    for rows in ([record], [record.as_row()]):
+        (parameters,) = frame_insert.parameters(rows)
+        assert isinstance(parameters, shape)
+        if shape is dict:
+            assert parameters == record.as_row()
+        else:
+            assert tuple(parameters) == record
