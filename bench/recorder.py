@@ -1,0 +1,450 @@
+"""CPU per recorded row: building a FrameRecord, buffering it and writing it to SQLite.
+
+Every pose a headset session steps becomes one ``frames`` row
+(``server.records.FrameRecord.of``), queued by ``FrameRecorder.append`` and
+written in batches by ``Store.insert_frames``; this measures each part in µs
+of process CPU per row (``time.process_time``, so the aiosqlite thread that
+runs the ``executemany`` counts too), on a fresh temporary SQLite file per
+run, the server's settings otherwise (WAL, ``synchronous=NORMAL``).
+
+Printed per part, the median over ``--runs``:
+
+* ``of``: ``FrameRecord.of(session_id, pose, frame, ...)``.
+* ``append``: ``FrameRecorder.append`` (no flusher running).
+* ``write 256``: the recorder flushing 256 rows at a time (a batch at the
+  default ``recording_batch_size``, the normal cadence of a busy server).
+* ``write 4096``: one flush of all the rows (catch-up transactions of 4,096).
+* ``total``: of + append + write 256, what one recorded pose costs.
+
+The same parts for the ``legacy`` path, the code before the recorder was
+made cheaper (a frozen slots dataclass, ``as_row`` dicts, an ORM
+``insert(FrameRow)`` executemany, and the recorder's old buffer and flush),
+kept here for comparison.
+
+Then the overload check, per rate in ``--rate``: rows arrive at that rate for
+``--seconds`` through the recorder with the server's default settings
+(batch 256, 0.5 s, cap 100,000), on an event loop that also spends
+``--engine-us`` of CPU per row standing in for the engine, in bursts of at
+most 100 rows between turns of the loop. Prints the rate reached, rows
+dropped, the largest backlog and the one at the end (a backlog that grows
+run after run will reach the cap and drop), the process's CPU use and the
+rows in the database after ``stop()``, for the current and the legacy path.
+
+Run: ``python bench/recorder.py [--rows 20000] [--runs 5] [--rate 10000,13000]
+[--seconds 5] [--engine-us 50]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import logging
+import statistics
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import insert
+from sqlalchemy.ext.asyncio import AsyncSession
+
+from protocol.messages import FrameMessage, PoseMessage
+from server.records import FrameRecord
+from server.storage import FrameRecorder, FrameRow, SessionRow, Store
+from server.storage.recorder import CATCH_UP_ROWS
+
+SESSION = "bench-session"
+#: Most rows the overload producer steps before letting the loop turn.
+BURST = 100
+
+
+def inputs(n: int) -> list[tuple[PoseMessage, FrameMessage, float, bool]]:
+    """``n`` poses with frames; one in ten is in a reset, in runs of 90 as a real turn.
+
+    The runs matter to the legacy path: an ORM bulk insert groups rows by which
+    columns are null, so alternating nulls would cost it one statement per row.
+    """
+    out = []
+    for i in range(n):
+        resetting = i % 900 >= 810
+        pose = PoseMessage(seq=i, t=i / 90, x=1e-3 * i, z=-0.5, yaw=(0.7 * i) % 360)
+        frame = FrameMessage.model_validate(
+            {
+                "seq": i,
+                "rig": {"x": 0.1, "z": 0.2, "yaw": (0.3 * i) % 360},
+                "virtual": {"x": 2e-3 * i, "z": 0.4, "yaw": (0.5 * i) % 360},
+                "gains": {"translation": 1.1, "rotation": 0.9, "curvature": 7.5},
+                "alignment": 0.25,
+                "reset": {
+                    "state": "progress" if resetting else "none",
+                    "target_yaw": 180.0 if resetting else None,
+                    "direction": "clockwise" if resetting else None,
+                    "progress": 0.5 if resetting else None,
+                },
+                "server_ms": 0.3,
+            }
+        )
+        out.append((pose, frame, 1.7e9 + i / 90, i % 3 == 0))
+    return out
+
+
+# ------------------------------------------------------------------ legacy path
+@dataclass(frozen=True, slots=True)
+class LegacyFrameRecord:
+    """server.records.FrameRecord as it was: a frozen slots dataclass."""
+
+    session_id: str
+    seq: int
+    t: float
+    received_at: float
+    pose_x: float
+    pose_z: float
+    pose_yaw: float
+    rig_x: float
+    rig_z: float
+    rig_yaw: float
+    virtual_x: float
+    virtual_z: float
+    virtual_yaw: float
+    translation: float
+    rotation: float
+    curvature: float
+    alignment: float
+    reset_state: str
+    reset_target_yaw: float | None
+    reset_direction: str | None
+    reset_progress: float | None
+    server_ms: float
+    replied: bool
+
+    @classmethod
+    def of(
+        cls,
+        session_id: str,
+        pose: PoseMessage,
+        frame: FrameMessage,
+        *,
+        received_at: float,
+        replied: bool,
+    ) -> LegacyFrameRecord:
+        return cls(
+            session_id=session_id,
+            seq=pose.seq,
+            t=pose.t,
+            received_at=received_at,
+            pose_x=pose.x,
+            pose_z=pose.z,
+            pose_yaw=pose.yaw,
+            rig_x=frame.rig.x,
+            rig_z=frame.rig.z,
+            rig_yaw=frame.rig.yaw,
+            virtual_x=frame.virtual.x,
+            virtual_z=frame.virtual.z,
+            virtual_yaw=frame.virtual.yaw,
+            translation=frame.gains.translation,
+            rotation=frame.gains.rotation,
+            curvature=frame.gains.curvature,
+            alignment=frame.alignment,
+            reset_state=frame.reset.state,
+            reset_target_yaw=frame.reset.target_yaw,
+            reset_direction=frame.reset.direction,
+            reset_progress=frame.reset.progress,
+            server_ms=frame.server_ms,
+            replied=replied,
+        )
+
+    def as_row(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in _LEGACY_FIELDS}
+
+
+_LEGACY_FIELDS = tuple(f.name for f in fields(LegacyFrameRecord))
+
+
+class LegacyStore:
+    """Store.insert_frames as it was: as_row dicts through an ORM insert, one transaction."""
+
+    def __init__(self, store: Store) -> None:
+        self._engine = store.engine
+
+    async def insert_frames(self, records: Sequence[Any]) -> None:
+        if not records:
+            return
+        # Before the change the recorder passed as_row dicts; after it, records.
+        rows = [r if isinstance(r, dict) else r.as_row() for r in records]
+        async with AsyncSession(self._engine) as db, db.begin():
+            await db.execute(insert(FrameRow), rows)
+
+
+class LegacyFrameRecorder:
+    """server.storage.FrameRecorder as it was (its logging left out): a list
+    buffer, a flush that writes whatever has arrived until the buffer is empty,
+    and a stop that cancels a write in progress."""
+
+    def __init__(
+        self,
+        store: Any,
+        *,
+        batch_size: int = 256,
+        flush_interval: float = 0.5,
+        max_buffer: int = 100_000,
+    ) -> None:
+        self._store = store
+        self._batch_size = batch_size
+        self._interval = flush_interval
+        self._max_buffer = max(max_buffer, batch_size)
+        self._buffer: list[Any] = []
+        self._wake = asyncio.Event()
+        self._lock = asyncio.Lock()
+        self._task: asyncio.Task[None] | None = None
+        #: Rows written and rows dropped (buffer overflow or failed writes) so far.
+        self.written = 0
+        self.dropped = 0
+
+    @property
+    def pending(self) -> int:
+        """Rows waiting in memory."""
+        return len(self._buffer)
+
+    def append(self, record: Any) -> None:
+        """Queue one row (never blocks, never touches the database)."""
+        buffer = self._buffer
+        buffer.append(record)
+        if len(buffer) > self._max_buffer:
+            excess = len(buffer) - self._max_buffer
+            del buffer[:excess]
+            self.dropped += excess
+        if len(buffer) >= self._batch_size:
+            self._wake.set()
+
+    def start(self) -> None:
+        """Start the background flusher (call from a running event loop)."""
+        if self._task is None:
+            self._task = asyncio.create_task(self._run(), name="frame-recorder")
+
+    async def stop(self) -> None:
+        """Stop the flusher and write everything still buffered."""
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+        await self.flush()
+
+    async def flush(self) -> None:
+        """Write every buffered row now, one ``executemany`` per batch."""
+        async with self._lock:
+            while self._buffer:
+                # Behind (more than a batch waiting): write up to CATCH_UP_ROWS in
+                # one transaction. A write's cost on a busy server is mostly its
+                # round trips through the event loop, not its rows, so fixed
+                # batches fell behind under load (a soak of 20 headsets at 90 Hz
+                # on two cores dropped 5 % of its rows) while larger ones keep up.
+                size = min(max(self._batch_size, len(self._buffer)), CATCH_UP_ROWS)
+                batch = self._buffer[:size]
+                del self._buffer[:size]
+                try:
+                    await self._store.insert_frames(batch)
+                except Exception:
+                    self.dropped += len(batch)
+                else:
+                    self.written += len(batch)
+
+    async def _run(self) -> None:
+        while True:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._wake.wait(), timeout=self._interval)
+            self._wake.clear()
+            await self.flush()
+
+
+# ------------------------------------------------------------------- harness
+@dataclass(frozen=True)
+class Path_:
+    name: str
+    of: Callable[..., Any]
+    store: Callable[[Store], Any]
+    recorder: Callable[..., Any]
+
+
+CURRENT = Path_("current", FrameRecord.of, lambda store: store, FrameRecorder)
+LEGACY = Path_("legacy", LegacyFrameRecord.of, LegacyStore, LegacyFrameRecorder)
+
+
+async def open_store(directory: Path, name: str) -> Store:
+    store = await Store.open(f"sqlite+aiosqlite:///{(directory / name).as_posix()}")
+    await store.insert_session(
+        SessionRow(
+            id=SESSION,
+            layout_name="paper-c",
+            layout_digest="0" * 64,
+            controller_name="arc",
+            controller_params="{}",
+            virtual_start_x=0.0,
+            virtual_start_z=0.0,
+            virtual_start_yaw=0.0,
+            started_at=datetime.now(UTC),
+            frame_count=0,
+        )
+    )
+    return store
+
+
+def per_row(seconds: float, rows: int) -> float:
+    return seconds * 1e6 / rows
+
+
+async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> dict[str, float]:
+    """µs of CPU per row for each part, on two fresh databases."""
+    n = len(data)
+    of = path.of
+    result: dict[str, float] = {}
+
+    store = await open_store(directory, f"{path.name}-{run}-a.db")
+    try:
+        recorder = path.recorder(path.store(store), batch_size=256, max_buffer=n)
+        c0 = time.process_time()
+        records = [of(SESSION, p, f, received_at=r, replied=y) for p, f, r, y in data]
+        c1 = time.process_time()
+        append = recorder.append
+        for record in records:
+            append(record)
+        c2 = time.process_time()
+        await recorder.flush()
+        c3 = time.process_time()
+        assert recorder.written == n and recorder.dropped == 0
+        result["of"] = per_row(c1 - c0, n)
+        result["append"] = per_row(c2 - c1, n)
+        result["write 4096"] = per_row(c3 - c2, n)
+    finally:
+        await store.close()
+
+    store = await open_store(directory, f"{path.name}-{run}-b.db")
+    try:
+        recorder = path.recorder(path.store(store), batch_size=256, max_buffer=n)
+        spent = 0.0
+        for start in range(0, n, 256):
+            for record in records[start : start + 256]:
+                recorder.append(record)
+            c0 = time.process_time()
+            await recorder.flush()
+            spent += time.process_time() - c0
+        assert recorder.written == n and recorder.dropped == 0
+        result["write 256"] = per_row(spent, n)
+    finally:
+        await store.close()
+    result["total"] = result["of"] + result["append"] + result["write 256"]
+    return result
+
+
+def spin(seconds: float) -> None:
+    """Spend ``seconds`` of this thread's CPU (not wall time: a machine busy
+    with other work slows the stand-in engine as it would slow the real one)."""
+    end = time.thread_time() + seconds
+    while time.thread_time() < end:
+        pass
+
+
+async def overload(
+    path: Path_, data: list[Any], directory: Path, *, rate: float, seconds: float, engine_us: float
+) -> dict[str, float]:
+    """Rows at ``rate``/s through the recorder with the server's defaults."""
+    store = await open_store(directory, f"{path.name}-overload-{rate:.0f}.db")
+    try:
+        recorder = path.recorder(path.store(store))  # batch 256, 0.5 s, cap 100,000
+        recorder.start()
+        of = path.of
+        produced = 0
+        max_pending = 0
+        loop = asyncio.get_running_loop()
+        t0 = loop.time()
+        c0 = time.process_time()
+        while (now := loop.time()) - t0 < seconds:
+            # The rows due by now, in bursts of at most BURST with the loop
+            # turning between them, as a server steps one headset's coalesced
+            # poses per turn; a loop that falls behind only produces less.
+            due = min((now - t0) * rate, len(data), produced + BURST)
+            while produced < due:
+                p, f, r, y = data[produced]
+                spin(engine_us * 1e-6)
+                recorder.append(of(SESSION, p, f, received_at=r, replied=y))
+                produced += 1
+            max_pending = max(max_pending, recorder.pending)
+            await asyncio.sleep(0.0 if produced < (loop.time() - t0) * rate else 1e-3)
+        elapsed = now - t0
+        cpu = time.process_time() - c0
+        backlog_at_end = recorder.pending
+        await recorder.stop()
+        return {
+            "rows/s": produced / elapsed,
+            "dropped": recorder.dropped,
+            "max backlog": max_pending,
+            "backlog at end": backlog_at_end,
+            "CPU %": 100 * cpu / elapsed,
+            "written": recorder.written,
+        }
+    finally:
+        await store.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rows", type=int, default=20_000)
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--rate", default="10000,13000", help="rows/s, comma-separated")
+    parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--engine-us", type=float, default=50.0)
+    args = parser.parse_args()
+    data = inputs(args.rows)
+    parts = ("of", "append", "write 256", "write 4096", "total")
+
+    # The legacy recorder's stop cancels a write in progress (losing its
+    # batch, which "written" shows); SQLAlchemy logs the cancelled
+    # connection reset as an error with a traceback.
+    logging.getLogger("sqlalchemy.pool").setLevel(logging.CRITICAL)
+
+    async def run_all() -> None:
+        with tempfile.TemporaryDirectory(prefix="arc-rdw-bench-") as tmp:
+            directory = Path(tmp)
+            print(f"µs of CPU per row, median of {args.runs} runs of {args.rows:,} rows")
+            print(f"{'path':8} " + " ".join(f"{p:>11}" for p in parts))
+            # The paths take turns, so a change in the machine's load hits both.
+            runs: dict[str, list[dict[str, float]]] = {CURRENT.name: [], LEGACY.name: []}
+            for i in range(args.runs):
+                for path in (CURRENT, LEGACY):
+                    runs[path.name].append(await one_run(path, data, directory, i))
+            for name, results in runs.items():
+                medians = [statistics.median(r[p] for r in results) for p in parts]
+                print(f"{name:8} " + " ".join(f"{m:11.2f}" for m in medians))
+            print()
+            rates = [float(r) for r in args.rate.split(",")]
+            flood = inputs(int(max(rates) * args.seconds) + 1000)
+            for rate in rates:
+                print(
+                    f"overload: {rate:,.0f} rows/s for {args.seconds:g} s, "
+                    f"{args.engine_us:g} µs of engine CPU per row, the recorder's defaults"
+                )
+                for path in (CURRENT, LEGACY):
+                    o = await overload(
+                        path,
+                        flood,
+                        directory,
+                        rate=rate,
+                        seconds=args.seconds,
+                        engine_us=args.engine_us,
+                    )
+                    print(
+                        f"{path.name:8} {o['rows/s']:8,.0f} rows/s  dropped {o['dropped']:,.0f}  "
+                        f"max backlog {o['max backlog']:,.0f}  backlog at end "
+                        f"{o['backlog at end']:,.0f}  CPU {o['CPU %']:.0f} %  "
+                        f"written {o['written']:,.0f}"
+                    )
+
+    asyncio.run(run_all())
+
+
+if __name__ == "__main__":
+    main()
