@@ -134,9 +134,18 @@ def echo_app() -> FastAPI:
 class BenchServer:
     """``bench_server.py`` as a subprocess on a free loopback port; a context manager."""
 
-    def __init__(self, data_dir: Path, *, app: str = "arc", ws: str, loop: str) -> None:
+    def __init__(
+        self,
+        data_dir: Path,
+        *,
+        app: str = "arc",
+        ws: str,
+        loop: str,
+        env: dict[str, str] | None = None,
+    ) -> None:
         self.data_dir = data_dir
         self.app, self.ws, self.loop = app, ws, loop
+        self.extra_env = dict(env or {})
         self.port = free_port()
         self._process: subprocess.Popen[bytes] | None = None
 
@@ -153,6 +162,7 @@ class BenchServer:
         self.data_dir.mkdir(parents=True, exist_ok=True)
         env = {k: v for k, v in os.environ.items() if not k.startswith("ARC_RDW_")}
         env.update(BENCH_ENV)
+        env.update(self.extra_env)
         log = (self.data_dir / "server.log").open("ab")
         self._process = subprocess.Popen(
             [

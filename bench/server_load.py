@@ -191,7 +191,7 @@ class Run:
         p50, p99, worst = self.round_trip_ms()
         errors = sum(r.error is not None for r in self.results)
         return (
-            f"{self.target:<6} {self.headsets:>8} {self.poses / self.seconds:>9.0f} "
+            f"{self.target:<12} {self.headsets:>8} {self.poses / self.seconds:>9.0f} "
             f"{self.frames / self.seconds:>9.0f} {p50:>8.2f} {p99:>8.2f} {worst:>8.1f} "
             f"{self.cpu_us_per_pose():>10.0f} {self.cpu_us_per_frame():>10.0f} "
             f"{sum(r.lost for r in self.results):>6} {errors:>6}"
@@ -199,7 +199,12 @@ class Run:
 
 
 def load(
-    server: BenchServer, walks_: list[list[str]], headsets: int, workers: int, seconds: float
+    server: BenchServer,
+    walks_: list[list[str]],
+    headsets: int,
+    workers: int,
+    seconds: float,
+    label: str,
 ) -> Run:
     shares = [list(range(w, headsets, workers)) for w in range(workers)]
     start = time.monotonic() + 2.0  # every headset connected before the first pose
@@ -215,7 +220,7 @@ def load(
         if r.error:
             print(f"  headset error: {r.error}")
             break
-    return Run(server.app, headsets, seconds, results, cpu)
+    return Run(label, headsets, seconds, results, cpu)
 
 
 def main() -> None:
@@ -223,16 +228,24 @@ def main() -> None:
     parser.add_argument("--headsets", default="50,100,200", help="comma-separated counts")
     parser.add_argument("--seconds", type=float, default=10.0, help="sending time per run")
     parser.add_argument("--workers", type=int, default=2, help="load-generator processes")
+    parser.add_argument(
+        "--step-interval-ms",
+        default="2",
+        help="comma-separated step_interval_ms values to run the arc server with",
+    )
     args = parser.parse_args()
     counts = [int(c) for c in args.headsets.split(",")]
+    intervals = args.step_interval_ms.split(",")
     walks_ = walks(args.seconds)
     loop = "uvloop" if importlib.util.find_spec("uvloop") else "asyncio"
     runs: list[Run] = []
     with tempfile.TemporaryDirectory(prefix="arc-rdw-load-") as tmp:
-        for app in ("arc", "echo"):
-            with BenchServer(Path(tmp) / app, app=app, ws=DEFAULT_WS, loop=loop) as server:
+        targets = [(f"arc@{ms}ms", "arc", {"ARC_RDW_STEP_INTERVAL_MS": ms}) for ms in intervals]
+        for label, app, env in [*targets, ("echo", "echo", {})]:
+            directory = Path(tmp) / label
+            with BenchServer(directory, app=app, ws=DEFAULT_WS, loop=loop, env=env) as server:
                 for n in counts:
-                    runs.append(load(server, walks_, n, args.workers, args.seconds))
+                    runs.append(load(server, walks_, n, args.workers, args.seconds, label))
                     print(runs[-1].row(), flush=True)
 
     print(
@@ -240,19 +253,20 @@ def main() -> None:
         f"{args.workers} load-generator processes"
     )
     print(
-        f"{'target':<6} {'headsets':>8} {'poses/s':>9} {'frames/s':>9} {'p50 ms':>8} "
+        f"{'target':<12} {'headsets':>8} {'poses/s':>9} {'frames/s':>9} {'p50 ms':>8} "
         f"{'p99 ms':>8} {'max ms':>8} {'CPU us/po':>10} {'CPU us/fr':>10} {'lost':>6} "
         f"{'errors':>6}"
     )
     for run in runs:
         print(run.row())
     print("\narc / echo (server CPU per pose, p50 round trip)")
-    for n in counts:
-        arc = next(r for r in runs if r.target == "arc" and r.headsets == n)
-        echo = next(r for r in runs if r.target == "echo" and r.headsets == n)
-        ratio_cpu = arc.cpu_us_per_pose() / echo.cpu_us_per_pose()
-        ratio_p50 = arc.round_trip_ms()[0] / echo.round_trip_ms()[0]
-        print(f"  {n:>4} headsets: CPU x{ratio_cpu:.1f}, p50 x{ratio_p50:.1f}")
+    for label, _, _ in targets:
+        for n in counts:
+            arc = next(r for r in runs if r.target == label and r.headsets == n)
+            echo = next(r for r in runs if r.target == "echo" and r.headsets == n)
+            ratio_cpu = arc.cpu_us_per_pose() / echo.cpu_us_per_pose()
+            ratio_p50 = arc.round_trip_ms()[0] / echo.round_trip_ms()[0]
+            print(f"  {label:<12} {n:>4} headsets: CPU x{ratio_cpu:.1f}, p50 x{ratio_p50:.1f}")
 
 
 if __name__ == "__main__":

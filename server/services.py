@@ -40,7 +40,7 @@ class Services:
     registry: SessionRegistry
     recorder: FrameRecorder
     tokens: TokenCheck
-    #: Steps every headset with waiting poses as one batch per loop turn.
+    #: Steps every headset with waiting poses in batches.
     stepper: SessionStepper = field(default_factory=SessionStepper)
     _expiries: set[asyncio.Task[None]] = field(default_factory=set, init=False, repr=False)
 
@@ -69,6 +69,7 @@ class Services:
             registry=SessionRegistry(max_sessions=settings.max_sessions),
             recorder=recorder,
             tokens=tokens,
+            stepper=SessionStepper(min_interval_s=settings.step_interval_ms / 1000.0),
         )
 
     async def finish_session(self, entry: ActiveSession, reason: str) -> None:

@@ -129,6 +129,16 @@ class Settings(BaseSettings):
     recording_batch_size: int = Field(
         default=256, ge=1, le=100_000, description="Frame rows written per database batch."
     )
+    step_interval_ms: float = Field(
+        default=2.0,
+        ge=0.0,
+        le=50.0,
+        description=(
+            "Shortest time (ms) between two batched engine steps. Poses arriving "
+            "meanwhile wait for the next batch, so a busy server steps many headsets "
+            "per call; a lone headset is stepped at once."
+        ),
+    )
     recording_flush_interval_ms: int = Field(
         default=500, ge=10, description="Longest time (ms) a frame row waits in memory."
     )

@@ -6,8 +6,12 @@ call rather than per user, and one more user in the same batch costs about
 hands its session to the :class:`SessionStepper`, which collects every
 session with waiting poses during one turn of the event loop and steps them
 at the start of the next with :func:`server.live.advance_sessions` (one
-batch per layout and controller). A lone headset waits for nothing: its step
-runs as soon as the loop has handled what was already ready.
+batch per layout and controller). Batches are at least ``min_interval_s``
+apart (the ``step_interval_ms`` setting): poses that arrive sooner wait for
+the next batch, which bounds the fixed cost per second however many headsets
+are connected, at the price of that much latency under load. A lone headset
+at 90 Hz waits for nothing: its step runs as soon as the loop has handled
+what was already ready.
 
 The stepper is synchronous code on the event loop: it never awaits, so a
 slow client cannot hold up the others; each connection sends its own frame.
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import math
 from collections.abc import Sequence
 from typing import Protocol
 
@@ -47,10 +52,12 @@ class Stepped(Protocol):
 class SessionStepper:
     """Collects connections with waiting poses and steps them as one batch."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, min_interval_s: float = 0.0) -> None:
         # A dict, not a set: connections are stepped in the order they asked.
         self._waiting: dict[Stepped, None] = {}
         self._scheduled = False
+        self._min_interval = min_interval_s
+        self._last_run = -math.inf
         #: Batches run and sessions stepped so far (for logs and benchmarks).
         self.batches = 0
         self.stepped = 0
@@ -60,7 +67,12 @@ class SessionStepper:
         self._waiting[client] = None
         if not self._scheduled:
             self._scheduled = True
-            asyncio.get_running_loop().call_soon(self._run)
+            loop = asyncio.get_running_loop()
+            wait = self._last_run + self._min_interval - loop.time()
+            if wait > 0.0:
+                loop.call_later(wait, self._run)
+            else:
+                loop.call_soon(self._run)
 
     def discard(self, client: Stepped) -> None:
         """Forget a pending request (the connection is ending and steps its poses itself)."""
@@ -68,6 +80,7 @@ class SessionStepper:
 
     def _run(self) -> None:
         self._scheduled = False
+        self._last_run = asyncio.get_running_loop().time()
         clients = list(self._waiting)
         self._waiting.clear()
         work = [(c, c.take_pending()) for c in clients]
