@@ -1,0 +1,87 @@
+"""server.stepper: headsets with waiting poses are stepped together, never lost."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Sequence
+
+from reference_engine import walk
+
+from server.convert import WireFrame
+from server.layouts import builtin_layout
+from server.live import Arrival, LiveSession
+from server.stepper import SessionStepper
+
+PAPER_C = builtin_layout("paper-c")
+
+
+class Client:
+    """The stepper's view of a connection, recording what it is handed."""
+
+    def __init__(self, *, broken: bool = False) -> None:
+        self.session = LiveSession(PAPER_C)
+        self.pending: list[Arrival] = []
+        self.frames: list[WireFrame] = []
+        self.errors: list[Exception] = []
+        if broken:
+            self.session._prepare = self._explode  # type: ignore[method-assign]
+
+    @staticmethod
+    def _explode(pose: object) -> None:
+        raise RuntimeError("boom")
+
+    def add(self, stepper: SessionStepper, poses: Sequence[object]) -> None:
+        for pose in poses:
+            self.session.accept(pose)  # type: ignore[arg-type]
+            self.pending.append(Arrival(pose, 0.0))  # type: ignore[arg-type]
+        stepper.request(self)
+
+    def take_pending(self) -> list[Arrival]:
+        taken, self.pending = self.pending, []
+        return taken
+
+    def deliver(self, frame: WireFrame) -> None:
+        self.frames.append(frame)
+
+    def failed(self, exc: Exception) -> None:
+        self.errors.append(exc)
+
+
+def test_requests_within_the_interval_share_one_batch_and_a_lone_one_waits_not() -> None:
+    async def scenario() -> tuple[SessionStepper, list[Client], float]:
+        loop = asyncio.get_running_loop()
+        stepper = SessionStepper(min_interval_s=0.05)
+        a, b, c = Client(), Client(), Client()
+        poses = walk(3)
+        start = loop.time()
+        a.add(stepper, poses[:1])
+        await asyncio.sleep(0)  # the first batch runs on the next loop turn
+        await asyncio.sleep(0)
+        first = loop.time() - start
+        assert a.frames and stepper.batches == 1
+        b.add(stepper, poses[:1])
+        c.add(stepper, poses[:2])  # a burst: coalesced, the newest answered
+        a.add(stepper, poses[1:3])
+        await asyncio.sleep(0.1)
+        return stepper, [a, b, c], first
+
+    stepper, (a, b, c), first = asyncio.run(scenario())
+    assert first < 0.01
+    assert stepper.batches == 2 and stepper.stepped == 4
+    assert [f.seq for f in a.frames] == [0, 2]
+    assert [f.seq for f in b.frames] == [0]
+    assert [f.seq for f in c.frames] == [1]
+
+
+def test_a_failing_session_ends_alone_and_the_others_get_their_frames() -> None:
+    async def scenario() -> list[Client]:
+        stepper = SessionStepper()
+        clients = [Client(), Client(broken=True), Client()]
+        for client in clients:
+            client.add(stepper, walk(2))
+        await asyncio.sleep(0.01)
+        return clients
+
+    good, broken, other = asyncio.run(scenario())
+    assert [f.seq for f in good.frames] == [1] and [f.seq for f in other.frames] == [1]
+    assert not broken.frames and isinstance(broken.errors[0], RuntimeError)
