@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "AlignmentRays",
     "EdgeProximity",
     "EdgeSet",
     "NearestEdge",
@@ -39,6 +40,7 @@ BoolArray = NDArray[np.bool_]
 #: Relative slack on the edge parameter so a ray or segment through a vertex
 #: hits one of the two edges that share it instead of slipping between them.
 _VERTEX_SLACK = 1e-12
+_TWO_PI = 2.0 * np.pi
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -146,7 +148,13 @@ def wrap_angle(angle: FloatArray | float) -> FloatArray:
     >>> float(wrap_angle(3 * np.pi / 2))
     -1.5707963267948966
     """
-    return np.asarray((np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi, dtype=np.float64)
+    if type(angle) is np.ndarray and angle.ndim and angle.dtype == np.float64:
+        # The per-frame case: the same three operations, in place on one temporary.
+        out = angle + np.pi
+        np.remainder(out, _TWO_PI, out=out)
+        out -= np.pi
+        return out
+    return np.asarray((np.asarray(angle) + np.pi) % _TWO_PI - np.pi, dtype=np.float64)
 
 
 def headings_to_vectors(headings: FloatArray) -> FloatArray:
@@ -206,6 +214,110 @@ def ray_distances(edges: EdgeSet, origins: FloatArray, directions: FloatArray) -
         return np.full(t.shape[:-1], np.inf)
     np.copyto(t, np.inf, where=~hit)
     return np.asarray(t.min(axis=-1), dtype=np.float64)
+
+
+class AlignmentRays:
+    """The six alignment rays of a frame as one computation.
+
+    Forward, left (+90 deg) and right (-90 deg) of a heading, cast in two
+    environments at once (the physical one from the physical pose, the
+    virtual one from the virtual pose): the same distances as
+    :func:`ray_distances` with those three directions in each, bit for bit,
+    for about half the work. The right ray lies on the left ray's line, so
+    one line intersection serves both (the right ray's parameter is the left
+    one's negation, exactly); the two edge sets are stacked so that every
+    array operation covers both environments.
+
+    >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
+    >>> phys, virt = AlignmentRays(square, square).cast(
+    ...     np.array([[0.25, 0.5]]), np.array([0.0]), np.zeros((1, 2)), np.array([np.pi / 2])
+    ... )
+    >>> phys.tolist(), virt.tolist()
+    ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
+    """
+
+    __slots__ = ("_ax", "_ay", "_dx", "_dy", "_first", "_second", "_sizes", "_split")
+
+    def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
+        self._first, self._second = first, second
+        self._split = first.size
+        self._sizes = np.array([first.size, second.size], dtype=np.intp)
+
+        def column(a: FloatArray, b: FloatArray) -> FloatArray:
+            return np.concatenate([a, b])[:, None]
+
+        # (E, 1) columns for the (E, K, B) rays-by-users layout below.
+        self._ax = column(first.ax, second.ax)
+        self._ay = column(first.ay, second.ay)
+        self._dx = column(first.dx, second.dx)[:, :, None]
+        self._dy = column(first.dy, second.dy)[:, :, None]
+
+    def cast(
+        self,
+        pos1: FloatArray,
+        heading1: FloatArray,
+        pos2: FloatArray,
+        heading2: FloatArray,
+        cap: float = np.inf,
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(B, 3)`` distances forward, left and right in the first and the
+        second environment, each capped at ``cap``; ``inf`` where a ray hits nothing."""
+        b = heading1.shape[0]
+        if self._first.size == 0 or self._second.size == 0:
+            return _three_rays(self._first, pos1, heading1, cap), _three_rays(
+                self._second, pos2, heading2, cap
+            )
+        # Per environment: origin x, y, then sin h, cos h, -sin h, so that the
+        # forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
+        q = np.empty((2, 5, b))
+        q[0, 0:2] = pos1.T
+        q[1, 0:2] = pos2.T
+        q[0, 3] = heading1
+        q[1, 3] = heading2
+        np.sin(q[:, 3], out=q[:, 2])
+        np.cos(q[:, 3], out=q[:, 3])
+        np.negative(q[:, 2], out=q[:, 4])
+        qe = q.repeat(self._sizes, axis=0)  # (E, 5, B), edge-major
+        wx = self._ax - qe[:, 0]  # (E, B)
+        wy = self._ay - qe[:, 1]
+        ux, uy = qe[:, 3:5], qe[:, 2:4]  # (E, 2, B): forward and left
+        # The operations of ray_distances, in the same order, on (E, 2, B).
+        denom = ux * self._dy
+        denom -= uy * self._dx
+        s = wx[:, None, :] * uy
+        s -= wy[:, None, :] * ux
+        t_num = wx * self._dy[:, :, 0]
+        t_num -= wy * self._dx[:, :, 0]
+        t = np.empty((qe.shape[0], 3, b))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            np.reciprocal(denom, out=denom)
+            np.multiply(t_num[:, None, :], denom, out=t[:, :2])
+            s *= denom
+            np.negative(t[:, 1], out=t[:, 2])  # the right ray: the left line, backwards
+            on_edge = s >= -_VERTEX_SLACK
+            on_edge &= s <= 1.0 + _VERTEX_SLACK
+            hit = t >= 0.0
+            hit[:, :2] &= on_edge
+            hit[:, 2] &= on_edge[:, 1]
+            # Misses become NaN (x 0/0), which fmin skips: far cheaper than a
+            # masked assignment, and a hit keeps its exact value (x 1).
+            t *= np.divide(hit, hit)
+            out = np.empty((2, 3, b))
+            np.fmin.reduce(t[: self._split], axis=0, out=out[0])
+            np.fmin.reduce(t[self._split :], axis=0, out=out[1])
+        np.fmin(out, cap, out=out)  # a ray that hit nothing (NaN) gets the cap, as min(inf, cap)
+        rays = out.transpose(0, 2, 1).copy()  # (2, B, 3)
+        return rays[0], rays[1]
+
+
+def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
+    """Distances forward, left and right of ``heading`` ``(B, 3)``, capped."""
+    c, s = np.cos(heading), np.sin(heading)
+    dirs = np.empty((heading.shape[0], 3, 2))
+    dirs[:, 0, 0], dirs[:, 0, 1] = c, s
+    dirs[:, 1, 0], dirs[:, 1, 1] = -s, c
+    dirs[:, 2, 0], dirs[:, 2, 1] = s, -c
+    return np.minimum(ray_distances(edges, pos, dirs), cap)
 
 
 def nearest_edge(edges: EdgeSet, points: FloatArray) -> NearestEdge:
@@ -274,10 +386,10 @@ class EdgeProximity:
     def facing(self, headings: FloatArray) -> FloatArray:
         """``(B, E)`` cosine between each heading and each edge's normal toward the point."""
         n = self.edges.left_normal
-        dots = n[:, 0] * np.cos(headings)[:, None]
-        dots += n[:, 1] * np.sin(headings)[:, None]
-        dots *= self.side
-        return dots
+        dots = n[:, 0, None] * np.cos(headings)  # (E, B), like edge_proximity
+        dots += n[:, 1, None] * np.sin(headings)
+        dots *= self.side.T
+        return dots.T
 
     def normals(self, rows: BoolArray | slice = slice(None)) -> FloatArray:
         """``(n, E, 2)`` edge line normals on each point's side, for ``rows``."""
@@ -293,20 +405,30 @@ def edge_proximity(edges: EdgeSet, points: FloatArray) -> EdgeProximity:
     >>> ep.distance.round(3).tolist(), ep.normals()[0, 1].tolist()
     ([[1.0, 0.5, 1.0, 1.5]], [-1.0, 0.0])
     """
-    wx = points[:, 0, None] - edges.ax
-    wy = points[:, 1, None] - edges.ay
-    proj = (wx * edges.dx + wy * edges.dy) / edges.length_sq
+    # Computed edge-major, (E, B), and returned as (B, E) views: the per-frame
+    # reductions over the edges (the nearest distance, ties) then run across
+    # contiguous rows instead of along many short ones.
+    ax, ay, dx, dy = edges.ax[:, None], edges.ay[:, None], edges.dx[:, None], edges.dy[:, None]
+    wx = points[:, 0] - ax
+    wy = points[:, 1] - ay
+    proj = wx * dx
+    proj += wy * dy
+    proj /= edges.length_sq[:, None]
     np.maximum(proj, 0.0, out=proj)
     np.minimum(proj, 1.0, out=proj)
-    rx = wx - proj * edges.dx
-    ry = wy - proj * edges.dy
+    rx = proj * dx
+    np.subtract(wx, rx, out=rx)
+    proj *= dy
+    np.subtract(wy, proj, out=proj)
     rx *= rx
-    ry *= ry
-    rx += ry
+    proj *= proj
+    rx += proj
     np.sqrt(rx, out=rx)
-    left = wx * edges.left_normal[:, 0] + wy * edges.left_normal[:, 1]
-    side = np.where(left < 0.0, -1.0, 1.0)
-    return EdgeProximity(edges=edges, distance=rx, side=side)
+    wx *= edges.left_normal[:, 0, None]
+    wy *= edges.left_normal[:, 1, None]
+    wx += wy
+    side = np.where(wx < 0.0, -1.0, 1.0)
+    return EdgeProximity(edges=edges, distance=rx.T, side=side.T)
 
 
 def in_free_space(edges: EdgeSet, points: FloatArray) -> BoolArray:
