@@ -31,12 +31,11 @@ from numpy.typing import NDArray
 from .controllers import Controller, Observation, Redirection, create_controller
 from .errors import EngineError
 from .geometry import (
+    AlignmentRays,
     BoolArray,
     EdgeProximity,
-    EdgeSet,
     FloatArray,
     edge_proximity,
-    ray_distances,
     wrap_angle,
 )
 from .layouts import Layout
@@ -130,10 +129,10 @@ def _as_batch(
 ) -> FloatArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape == shape[1:] and arr.ndim < len(shape):
-        arr = np.broadcast_to(arr, shape).copy()
+        arr = np.broadcast_to(arr, shape)
     if arr.shape != shape:
         raise EngineError(f"{what} must have shape {shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
+    if np.count_nonzero(np.isfinite(arr)) != arr.size:
         raise EngineError(f"{what} must be finite")
     return arr.copy()
 
@@ -197,6 +196,7 @@ class SessionEngine:
         #: by the next step.
         self._forced = np.zeros(batch, dtype=bool)
         self._last_rays: tuple[FloatArray, FloatArray] | None = None
+        self._rays = AlignmentRays(layout.physical.edges, layout.virtual.edges)
         self._clearance = np.full(batch, np.inf)
         self._plan: Plan | None = None
         self.start_rows(
@@ -248,11 +248,15 @@ class SessionEngine:
         """``(B, 3)`` rig poses ``(x, y, heading)``: virtual = rig o physical."""
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
-        px, py = self._p[:, 0], self._p[:, 1]
-        tx = self._v[:, 0] - (c * px - s * py)
-        ty = self._v[:, 1] - (s * px + c * py)
+        # virtual - R(angle) physical, both columns at once:
+        # R p = (c px - s py, c py + s px).
+        turned = self._p * c[:, None]
+        swapped = self._p[:, ::-1] * s[:, None]
+        np.negative(swapped[:, 0], out=swapped[:, 0])
+        turned += swapped
         rig = np.empty((self.batch, 3))
-        rig[:, 0], rig[:, 1], rig[:, 2] = tx, ty, wrap_angle(angle)
+        np.subtract(self._v, turned, out=rig[:, :2])
+        rig[:, 2] = wrap_angle(angle)
         return rig
 
     def start_rows(
@@ -291,17 +295,15 @@ class SessionEngine:
         """
         cap = self.params.ray_cap
         live = ~self._resetting
-        if live.all() or self._last_rays is None:
-            phys = _three_rays(self.layout.physical.edges, self._p, self._hp, cap)
-            virt = _three_rays(self.layout.virtual.edges, self._v, self._hv, cap)
+        n_live = np.count_nonzero(live)
+        if n_live == self.batch or self._last_rays is None:
+            phys, virt = self._rays.cast(self._p, self._hp, self._v, self._hv, cap)
         else:
             phys, virt = self._last_rays[0].copy(), self._last_rays[1].copy()
-            if live.any():
-                phys[live] = _three_rays(
-                    self.layout.physical.edges, self._p[live], self._hp[live], cap
-                )
-                virt[live] = _three_rays(
-                    self.layout.virtual.edges, self._v[live], self._hv[live], cap
+            if n_live:
+                rows = np.flatnonzero(live)
+                phys[rows], virt[rows] = self._rays.cast(
+                    self._p[rows], self._hp[rows], self._v[rows], self._hv[rows], cap
                 )
         self._last_rays = (phys, virt)
         alignment = np.abs(phys - virt).sum(axis=1)
@@ -341,7 +343,7 @@ class SessionEngine:
         simulated user never walks through a wall.
         """
         rows = rows & ~self._resetting
-        if rows.any():
+        if np.count_nonzero(rows):
             self._start_reset(rows, edge_proximity(self.layout.physical.edges, self._p))
             self._forced = self._forced | rows
             self._plan = None
@@ -371,59 +373,87 @@ class SessionEngine:
         dtheta = wrap_angle(new_hp - self._hp)
         vdist, vturn = virtual_motion(red, phys_dist, dtheta, dt)
 
-        # Physical displacement seen through the rig, scaled to virtual metres.
+        # Physical displacement seen through the rig, scaled to virtual metres:
+        # (c dx - s dy, c dy + s dx) * scale, both columns at once.
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
         scale = np.divide(vdist, phys_dist, out=np.zeros(b), where=phys_dist > 0.0)
-        vdx = (c * dp[:, 0] - s * dp[:, 1]) * scale
-        vdy = (s * dp[:, 0] + c * dp[:, 1]) * scale
+        vd = dp * c[:, None]
+        swapped = dp[:, ::-1] * s[:, None]
+        np.negative(swapped[:, 0], out=swapped[:, 0])
+        vd += swapped
+        vd *= scale[:, None]
 
         resetting = self._resetting
+        any_resetting = np.count_nonzero(resetting) > 0
         translation, curvature = red.translation, red.curvature
-        rotation = np.where(dtheta >= 0.0, red.rotation_ccw, red.rotation_cw)
-        if resetting.any():
+        if red.rotation_ccw is red.rotation_cw:
+            rotation = red.rotation_ccw
+        else:
+            rotation = np.where(dtheta >= 0.0, red.rotation_ccw, red.rotation_cw)
+        if any_resetting:
             ratio = TWO_PI / self._reset_total
             self._reset_turned = np.where(
                 resetting, self._reset_turned + dtheta * self._reset_dir, self._reset_turned
             )
             vturn = np.where(resetting, dtheta * ratio, vturn)
-            vdx = np.where(resetting, 0.0, vdx)
-            vdy = np.where(resetting, 0.0, vdy)
+            vd = np.where(resetting[:, None], 0.0, vd)
             vdist = np.where(resetting, 0.0, vdist)
             translation = np.where(resetting, 1.0, translation)
             curvature = np.where(resetting, 0.0, curvature)
             rotation = np.where(resetting, 1.0 / ratio, rotation)
 
-        turned = (~resetting) & (np.abs(vturn) > _TURN_EPSILON)
+        turned = np.abs(vturn) > _TURN_EPSILON
+        if any_resetting:
+            turned &= ~resetting
         self.controller.commit(plan.obs, red, turned)
         self._p = new_p
         self._hp = wrap_angle(new_hp)
-        self._v = self._v + _pairs(vdx, vdy)
+        self._v = self._v + vd
         self._hv = wrap_angle(self._hv + vturn)
-        stepped = np.ones(b, dtype=bool) if active is None else active
-        self._first = self._first & ~stepped
+        if active is None:
+            self._first = np.zeros(b, dtype=bool)
+        else:
+            self._first = self._first & ~active
 
-        event = np.where(resetting, _PROGRESS, _NONE).astype(np.int8)
-        if self._forced.any():
+        event = np.where(resetting, np.int8(_PROGRESS), np.int8(_NONE))
+        if np.count_nonzero(self._forced):
             event[self._forced] = _STARTED
             self._forced = np.zeros(b, dtype=bool)
-        done = resetting & (self._reset_turned >= self._reset_total - self.params.reset_tolerance)
-        if done.any():
-            self._hv = np.where(done, self._reset_heading, self._hv)
-            self._resetting = resetting & ~done
-            self._first = self._first | done
-            event[done] = _DONE
+        any_done = False
+        if any_resetting:
+            tolerance = self.params.reset_tolerance
+            done = resetting & (self._reset_turned >= self._reset_total - tolerance)
+            any_done = np.count_nonzero(done) > 0
+            if any_done:
+                self._hv = np.where(done, self._reset_heading, self._hv)
+                self._resetting = resetting & ~done
+                self._first = self._first | done
+                event[done] = _DONE
 
         prox = edge_proximity(self.layout.physical.edges, self._p)
         self._clearance = prox.nearest
-        trigger = ~resetting & stepped & self._approaching(prox)
-        if trigger.any():
-            self._start_reset(trigger, prox)
-            event[trigger] = _STARTED
+        # Only rows within the trigger distance can start a reset; most frames
+        # have none, and then the heading test is skipped.
+        trigger = self._clearance < self.params.trigger_distance
+        if any_resetting:
+            trigger &= ~resetting
+        if active is not None:
+            trigger &= active
+        if np.count_nonzero(trigger):
+            trigger &= self._approaching(prox)
+            if np.count_nonzero(trigger):
+                self._start_reset(trigger, prox)
+                event[trigger] = _STARTED
 
         self._plan = None
         in_reset = event != _NONE
-        progress = np.minimum(np.maximum(self._reset_turned / self._reset_total, 0.0), 1.0)
+        progress = self._reset_turned / self._reset_total
+        np.maximum(progress, 0.0, out=progress)
+        np.minimum(progress, 1.0, out=progress)
+        reset_progress = np.where(in_reset, progress, np.nan)
+        if any_done:
+            reset_progress[event == _DONE] = 1.0
         return Frame(
             rig=self.rig(),
             virt_pos=self._v.copy(),
@@ -436,7 +466,7 @@ class SessionEngine:
             reset=event,
             reset_target=np.where(in_reset, self._reset_target, np.nan),
             reset_direction=np.where(in_reset, self._reset_dir, 0.0),
-            reset_progress=np.where(event == _DONE, 1.0, np.where(in_reset, progress, np.nan)),
+            reset_progress=reset_progress,
         )
 
     def _approaching(self, prox: EdgeProximity) -> BoolArray:
@@ -474,19 +504,3 @@ class SessionEngine:
         self._reset_heading[rows] = self._hv[rows]
         self._resetting = self._resetting | rows
 
-
-def _pairs(x: FloatArray, y: FloatArray) -> FloatArray:
-    """``(B, 2)`` from two ``(B,)`` arrays (cheaper than ``np.stack`` per frame)."""
-    out = np.empty((x.shape[0], 2))
-    out[:, 0], out[:, 1] = x, y
-    return out
-
-
-def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
-    """Distances forward, left and right of ``heading`` ``(B, 3)``, capped."""
-    c, s = np.cos(heading), np.sin(heading)
-    dirs = np.empty((heading.shape[0], 3, 2))
-    dirs[:, 0, 0], dirs[:, 0, 1] = c, s
-    dirs[:, 1, 0], dirs[:, 1, 1] = -s, c
-    dirs[:, 2, 0], dirs[:, 2, 1] = s, -c
-    return np.minimum(ray_distances(edges, pos, dirs), cap)
