@@ -18,6 +18,8 @@ user's own turn, to which the rotation gain applies::
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .controllers.base import Redirection
@@ -26,24 +28,39 @@ from .geometry import FloatArray
 __all__ = ["physical_motion", "virtual_motion"]
 
 
-def _curvature_injection(red: Redirection, phys_dist: FloatArray, dt: float) -> FloatArray:
-    inj = red.curvature * (phys_dist / red.translation)
+def _curvature_injection(
+    red: Redirection, phys_dist: FloatArray, dt: float, virtual_dist: FloatArray | None = None
+) -> FloatArray:
+    """``virtual_dist``, if given, must be ``phys_dist / red.translation`` (already computed)."""
+    if virtual_dist is None:
+        virtual_dist = phys_dist / red.translation
+    inj = red.curvature * virtual_dist
     if red.min_walk_speed > 0.0:
         inj = np.where(phys_dist < red.min_walk_speed * dt, 0.0, inj)
-    if np.isfinite(red.max_curvature_rate):
+    if math.isfinite(red.max_curvature_rate):
         cap = red.max_curvature_rate * dt
-        inj = np.minimum(np.maximum(inj, -cap), cap)
+        np.maximum(inj, -cap, out=inj)
+        np.minimum(inj, cap, out=inj)
     return inj
 
 
+def _rotation_gain(red: Redirection, turn: FloatArray) -> FloatArray:
+    """Per row, the gain of the turn's direction."""
+    if red.rotation_ccw is red.rotation_cw:
+        return red.rotation_ccw
+    return np.where(turn >= 0.0, red.rotation_ccw, red.rotation_cw)
+
+
 def _rotation_injection(red: Redirection, turn: FloatArray, dt: float) -> FloatArray:
-    gain = np.where(turn >= 0.0, red.rotation_ccw, red.rotation_cw)
-    inj = turn * (1.0 - 1.0 / gain)
+    inj = 1.0 / _rotation_gain(red, turn)
+    np.subtract(1.0, inj, out=inj)
+    inj *= turn
     if red.min_turn_rate > 0.0:
         inj = np.where(np.abs(turn) < red.min_turn_rate * dt, 0.0, inj)
-    if np.isfinite(red.max_rotation_rate):
+    if math.isfinite(red.max_rotation_rate):
         cap = red.max_rotation_rate * dt
-        inj = np.minimum(np.maximum(inj, -cap), cap)
+        np.maximum(inj, -cap, out=inj)
+        np.minimum(inj, cap, out=inj)
     return inj
 
 
@@ -68,7 +85,7 @@ def virtual_motion(
     (virtual_distance, virtual_turn) : two (B,) arrays
     """
     vdist = phys_dist / red.translation
-    c_inj = _curvature_injection(red, phys_dist, dt)
+    c_inj = _curvature_injection(red, phys_dist, dt, vdist)
     if red.exclusive:
         r_inj = _rotation_injection(red, dtheta, dt)
         use_c = np.abs(c_inj) >= np.abs(r_inj)
@@ -92,10 +109,9 @@ def physical_motion(
 
     # Turning in place: solve  dtheta - r_inj(dtheta) = virtual_turn.
     phi = virtual_turn
-    gain = np.where(phi >= 0.0, red.rotation_ccw, red.rotation_cw)
-    scaled = gain * phi  # uncapped solution
+    scaled = _rotation_gain(red, phi) * phi  # uncapped solution
     turn = scaled
-    if np.isfinite(red.max_rotation_rate):
+    if math.isfinite(red.max_rotation_rate):
         cap = red.max_rotation_rate * dt
         over = np.abs(scaled - phi) > cap
         turn = np.where(over, phi + np.sign(scaled - phi) * cap, turn)
