@@ -97,20 +97,32 @@ def _edges_in_order(parts: list[FloatArray]) -> EdgeSet:
 def repulsive_force(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
     """Negative gradient of ``sum 1/d`` over the sources at ``points`` ``(B, 2)`` -> ``(B, 2)``."""
     e = sources.edges
-    wx = points[:, 0, None] - e.ax
-    wy = points[:, 1, None] - e.ay
-    t = (wx * e.dx + wy * e.dy) / e.length_sq
-    t = np.minimum(np.maximum(t, 0.0), 1.0)
-    rx = wx - t * e.dx
-    ry = wy - t * e.dy
-    d = np.maximum(np.sqrt(rx * rx + ry * ry), floor)
+    # r[0], r[1]: from each edge's nearest point to each point, (B, E) each.
+    r = np.empty((2, points.shape[0], e.size))
+    wx = np.subtract(points[:, 0, None], e.ax, out=r[0])
+    wy = np.subtract(points[:, 1, None], e.ay, out=r[1])
+    t = wx * e.dx
+    t += wy * e.dy
+    t /= e.length_sq
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
+    wx -= t * e.dx
+    t *= e.dy
+    wy -= t
+    d = wx * wx
+    d += wy * wy
+    np.sqrt(d, out=d)
+    np.maximum(d, floor, out=d)
     # Each source acts through its nearest edge; edges tied at a shared vertex
     # have the same nearest point, so they share the weight.
     nearest = np.minimum.reduceat(d, sources.starts, axis=1)[:, sources.group]
     is_nearest = d <= nearest
     ties = np.add.reduceat(is_nearest, sources.starts, axis=1)[:, sources.group]
-    weight = is_nearest / (d * d * d * ties)
-    return np.stack([(rx * weight).sum(axis=1), (ry * weight).sum(axis=1)], axis=1)
+    cube = d * d
+    cube *= d
+    cube *= ties
+    r *= np.divide(is_nearest, cube, out=cube)
+    return r.sum(axis=2).T
 
 
 class ApfController(Controller):
@@ -121,7 +133,18 @@ class ApfController(Controller):
     params: ApfParams
 
     def reset_rows(self, rows: BoolArray) -> None:
+        if hasattr(self, "_sources"):
+            return  # no per-user state; the sources depend on the layout only
         self._sources = RepulsionSources.of(self.layout.physical)
+        p = self.params
+        # Rotation gains by steering direction (-1, 0, +1), counter-clockwise
+        # and clockwise turns.
+        self._gains = np.array(
+            [
+                [p.away_rotation, 1.0, p.toward_rotation],
+                [p.toward_rotation, 1.0, p.away_rotation],
+            ]
+        )
 
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
@@ -129,15 +152,15 @@ class ApfController(Controller):
         bearing = wrap_angle(np.arctan2(force[:, 1], force[:, 0]) - obs.phys_heading)
         strength = np.hypot(force[:, 0], force[:, 1])
         steer = np.where(strength > 0.0, np.sign(bearing), 0.0)
-        steer = np.where(obs.first, 0.0, steer)
+        steer[obs.first] = 0.0
         against = np.abs(bearing) > np.pi / 2
-        translation = np.where(against & ~obs.first, p.against_translation, 1.0)
-        toward, away = p.toward_rotation, p.away_rotation
-        ccw = np.where(steer > 0, toward, np.where(steer < 0, away, 1.0))
-        cw = np.where(steer < 0, toward, np.where(steer > 0, away, 1.0))
+        against &= ~obs.first
+        translation = np.where(against, p.against_translation, 1.0)
+        # steer is exactly -1, 0 or +1: look the gains up.
+        gains = self._gains.take((steer + 1.0).astype(np.intp), axis=1)
         return Redirection(
             translation=translation,
             curvature=steer / p.curvature_radius,
-            rotation_ccw=ccw,
-            rotation_cw=cw,
+            rotation_ccw=gains[0],
+            rotation_cw=gains[1],
         )

@@ -26,6 +26,9 @@ from .base import Controller, ControllerParams, Observation, Redirection
 
 __all__ = ["ArcController", "ArcParams"]
 
+#: Translation, curvature and rotation of a row that is not redirected.
+_IDLE = np.array([[1.0], [0.0], [1.0]])
+
 
 @dataclass(frozen=True, slots=True)
 class ArcParams(ControllerParams):
@@ -66,31 +69,38 @@ class ArcController(Controller):
         d_p, d_v = obs.phys_rays, obs.virt_rays
         a = obs.alignment
         idle = obs.first | (a < p.alignment_tolerance)
+        # Rows: translation, curvature, rotation; filled in place, then the
+        # idle rows are overwritten with "no redirection" in one go.
+        out = np.empty((3, a.shape[0]))
 
         # Distances are capped and non-negative; a virtual user touching a wall
         # ahead (dV = 0) gets the largest gain rather than a division by zero.
         ratio = d_p[:, 0] / np.maximum(d_v[:, 0], 1e-9)
-        translation = np.minimum(np.maximum(ratio, p.min_translation), p.max_translation)
+        np.maximum(ratio, p.min_translation, out=ratio)
+        np.minimum(ratio, p.max_translation, out=out[0])
 
-        left = d_p[:, 1] - d_v[:, 1]
-        right = d_p[:, 2] - d_v[:, 2]
+        mis = d_p - d_v  # signed misalignment: forward, left, right
+        left, right = mis[:, 1], mis[:, 2]
         side = np.sign(left - right)  # +1 curve left, -1 right, 0 none
         chosen = np.where(side > 0, left, right)
-        curvature = side * np.minimum(np.abs(chosen), 1.0) / p.curvature_radius
+        np.abs(chosen, out=chosen)
+        np.minimum(chosen, 1.0, out=chosen)
+        chosen *= side
+        np.divide(chosen, p.curvature_radius, out=out[1])
 
         prev = self._prev_alignment
         target = np.where(a > prev, p.min_rotation, np.where(a < prev, p.max_rotation, 1.0))
         w = p.rotation_smoothing
-        rotation = w * self._prev_rotation + (1.0 - w) * target
+        target *= 1.0 - w
+        np.multiply(self._prev_rotation, w, out=out[2])
+        out[2] += target
 
-        translation = np.where(idle, 1.0, translation)
-        curvature = np.where(idle, 0.0, curvature)
-        rotation = np.where(idle, 1.0, rotation)
+        np.copyto(out, _IDLE, where=idle)
         return Redirection(
-            translation=translation,
-            curvature=curvature,
-            rotation_ccw=rotation,
-            rotation_cw=rotation,
+            translation=out[0],
+            curvature=out[1],
+            rotation_ccw=out[2],
+            rotation_cw=out[2],
         )
 
     def commit(self, obs: Observation, redirection: Redirection, turned: BoolArray) -> None:

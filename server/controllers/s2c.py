@@ -71,42 +71,57 @@ class S2CController(Controller):
         self._steer[rows] = 0.0
         self._temp_active[rows] = False
 
-    def _target(self, obs: Observation) -> FloatArray:
-        """Centre or temporary target per row; updates the temporary-target state."""
+    def _to_target(self, obs: Observation) -> tuple[FloatArray, FloatArray]:
+        """Vector to the centre or temporary target per row, and its bearing;
+        updates the temporary-target state."""
         p = self.params
-        centre = np.asarray(self.layout.physical.centre)
-        to_c = centre - obs.phys_pos
+        to_c = np.asarray(self.layout.physical.centre) - obs.phys_pos
         bearing_c = wrap_angle(np.arctan2(to_c[:, 1], to_c[:, 0]) - obs.phys_heading)
         behind = np.abs(bearing_c) >= math.radians(p.temporary_target_bearing_deg)
         start = behind & ~self._temp_active
-        if start.any():
+        if np.count_nonzero(start):
             side = np.where(bearing_c[start] >= 0.0, 1.0, -1.0)
             ang = obs.phys_heading[start] + side * (math.pi / 2)
             self._temp_target[start] = obs.phys_pos[start] + p.temporary_target_distance * np.stack(
                 [np.cos(ang), np.sin(ang)], axis=1
             )
         self._temp_active = behind
-        return np.where(self._temp_active[:, None], self._temp_target, centre)
+        if not np.count_nonzero(behind):
+            return to_c, bearing_c  # every row steers to the centre
+        to_t = np.where(behind[:, None], self._temp_target - obs.phys_pos, to_c)
+        return to_t, wrap_angle(np.arctan2(to_t[:, 1], to_t[:, 0]) - obs.phys_heading)
 
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
-        target = self._target(obs)
-        to_t = target - obs.phys_pos
+        to_t, bearing = self._to_target(obs)
         dist = np.hypot(to_t[:, 0], to_t[:, 1])
-        bearing = wrap_angle(np.arctan2(to_t[:, 1], to_t[:, 0]) - obs.phys_heading)
         mag = np.abs(bearing)
         damp_limit = math.radians(p.bearing_damping_deg)
-        damp = np.where(mag < damp_limit, np.sin(0.5 * math.pi * mag / damp_limit), 1.0)
-        damp = damp * np.where(dist < p.distance_damping, dist / p.distance_damping, 1.0)
-        proposed = np.sign(bearing) * damp
-        steer = (1.0 - p.smoothing) * self._steer + p.smoothing * proposed
-        steer = np.where(obs.first, 0.0, steer)
+        damp = mag * (0.5 * math.pi)
+        damp /= damp_limit
+        np.sin(damp, out=damp)
+        damp[mag >= damp_limit] = 1.0
+        near = dist < p.distance_damping
+        if np.count_nonzero(near):
+            damp = damp * np.where(near, dist / p.distance_damping, 1.0)
+        proposed = np.sign(bearing)
+        proposed *= damp
+        proposed *= p.smoothing
+        steer = self._steer * (1.0 - p.smoothing)
+        steer += proposed
+        steer[obs.first] = 0.0
         self._steer = steer
 
-        with_gain = 1.0 / (1.0 - p.rotation_with * np.abs(steer))
-        against_gain = 1.0 / (1.0 + p.rotation_against * np.abs(steer))
-        ccw = np.where(steer >= 0.0, with_gain, against_gain)
-        cw = np.where(steer >= 0.0, against_gain, with_gain)
+        strength = np.abs(steer)
+        with_gain = strength * p.rotation_with
+        np.subtract(1.0, with_gain, out=with_gain)
+        np.divide(1.0, with_gain, out=with_gain)
+        strength *= p.rotation_against
+        strength += 1.0
+        against_gain = np.divide(1.0, strength, out=strength)
+        ccw_side = steer >= 0.0
+        ccw = np.where(ccw_side, with_gain, against_gain)
+        cw = np.where(ccw_side, against_gain, with_gain)
         return Redirection(
             translation=np.ones(obs.batch),
             curvature=steer / p.curvature_radius,
