@@ -54,21 +54,19 @@ class PathResult:
     waypoints: int = 0
 
 
-def _unit(h: FloatArray) -> FloatArray:
-    return np.stack([np.cos(h), np.sin(h)], axis=1)
-
-
 class _Totals:
     """Per-slot running totals, flushed into a :class:`PathResult` when a path ends.
 
     Kept as arrays so the per-frame bookkeeping is a handful of numpy adds
-    instead of a Python loop over users.
+    instead of a Python loop over users. ``frames`` is not summed: a slot is
+    active on every frame from its path's start to its end, so it is the
+    number of frames since the start; and ``reset_frames`` is the rest of
+    ``frames`` once ``alignment_frames`` (the frames outside a reset) are
+    counted.
     """
 
     _FIELDS = (
         "resets",
-        "frames",
-        "reset_frames",
         "walking_frames",
         "physical_distance",
         "virtual_distance",
@@ -79,24 +77,24 @@ class _Totals:
 
     def __init__(self, batch: int) -> None:
         self.data = {name: np.zeros(batch) for name in self._FIELDS}
+        #: Frame number (of the whole run) at which each slot's path started.
+        self.start = np.zeros(batch, dtype=np.int64)
 
-    def clear(self, slots: np.ndarray) -> None:
+    def clear(self, slots: np.ndarray, frame: int) -> None:
         for arr in self.data.values():
             arr[slots] = 0.0
+        self.start[slots] = frame
 
-    def add(self, name: str, values: FloatArray | np.ndarray) -> None:
-        self.data[name] += values
-
-    def flush(self, slot: int, result: PathResult) -> None:
+    def flush(self, slot: int, result: PathResult, frame: int) -> None:
         d = self.data
+        result.frames = frame - int(self.start[slot])
         result.resets = int(d["resets"][slot])
-        result.frames = int(d["frames"][slot])
-        result.reset_frames = int(d["reset_frames"][slot])
+        result.alignment_frames = int(d["alignment_frames"][slot])
+        result.reset_frames = result.frames - result.alignment_frames
         result.walking_frames = int(d["walking_frames"][slot])
         result.physical_distance = float(d["physical_distance"][slot])
         result.virtual_distance = float(d["virtual_distance"][slot])
         result.alignment_sum = float(d["alignment_sum"][slot])
-        result.alignment_frames = int(d["alignment_frames"][slot])
         result.curvature_sum = float(d["curvature_sum"][slot])
 
 
@@ -143,10 +141,16 @@ def simulate_paths(
     walking = np.zeros(batch, dtype=bool)
     active = np.zeros(batch, dtype=bool)
     totals = _Totals(batch)
+    data = totals.data
     rows = np.arange(batch)
+    #: Frames simulated so far (the frame number of the next frame).
+    clock = 0
+    #: No active path can reach ``max_frames`` before this frame.
+    cap_check = 0
 
     def load(slots: np.ndarray) -> None:
         """Give each slot in ``slots`` the next queued path, or retire it."""
+        nonlocal cap_check
         starting = np.zeros(batch, dtype=bool)
         phys = engine.phys_pos
         for s in np.flatnonzero(slots):
@@ -161,11 +165,11 @@ def simulate_paths(
             slot_path[s] = spec.index
             starting[s] = True
             phys[s] = spec.phys_start
-        if starting.any():
+        if np.count_nonzero(starting):
             k[starting] = 0
             walking[starting] = False
             active[starting] = True
-            totals.clear(starting)
+            totals.clear(starting, clock)
             engine.start_rows(
                 starting,
                 phys_pos=phys,
@@ -173,67 +177,92 @@ def simulate_paths(
                 virt_pos=start_v,
                 virt_heading=start_h,
             )
+        if np.count_nonzero(active):
+            cap_check = int(totals.start[active].min()) + max_frames
 
     load(np.ones(batch, dtype=bool))
     turn_step = wp.turn_speed * dt
     walk_step = wp.walk_speed * dt
+    # ``walked / dt`` of a walking row, as a float (the curvature rate per frame).
+    per_second = 1.0 / dt
     edges = layout.physical.edges
 
-    while active.any():
+    while np.count_nonzero(active):
         v, hv = engine.virt_pos, engine.virt_heading
         p, hp = engine.phys_pos, engine.phys_heading
         to = waypoints[rows, np.minimum(k, max_wp - 1)] - v
         remaining = np.hypot(to[:, 0], to[:, 1])
         bearing = wrap_angle(np.arctan2(to[:, 1], to[:, 0]) - hv)
+        abs_bearing = np.abs(bearing)
         # A turn phase with nothing left to turn becomes a walk on this frame.
-        walking = walking | (np.abs(bearing) <= _EPS)
-        v_turn = np.where(walking, 0.0, np.sign(bearing) * np.minimum(turn_step, np.abs(bearing)))
-        v_dist = np.where(walking, np.minimum(walk_step, remaining), 0.0)
+        walking |= abs_bearing <= _EPS
+        v_turn = np.minimum(abs_bearing, turn_step)
+        v_turn *= np.sign(bearing)
+        v_turn[walking] = 0.0
+        v_dist = np.where(walking, np.minimum(remaining, walk_step), 0.0)
 
         p_dist, d_theta = engine.physical_motion_for(v_dist, v_turn, dt)
-        new_p = p + p_dist[:, None] * _unit(hp)
+        heading = np.empty((batch, 2))
+        np.cos(hp, out=heading[:, 0])
+        np.sin(hp, out=heading[:, 1])
+        heading *= p_dist[:, None]
+        new_p = p + heading
         resetting = engine.resetting
         # A step that would cross a physical edge forces a reset instead. Only
         # a step longer than the clearance can cross, so test just those rows.
-        close = active & ~resetting & walking & (engine.clearance <= p_dist + _EPS)
-        if close.any():
-            crossing = np.zeros(batch, dtype=bool)
-            crossing[close] = segments_cross(edges, p[close], new_p[close])
-            if crossing.any():
-                engine.begin_reset(crossing)
-                resetting = engine.resetting
-        reset_turn = engine.reset_direction * np.minimum(turn_step, engine.reset_remaining)
-        new_p = np.where(resetting[:, None], p, new_p)
-        new_h = np.where(resetting, hp + reset_turn, hp + d_theta)
+        close = engine.clearance <= p_dist + _EPS
+        if np.count_nonzero(close):
+            close &= active & ~resetting & walking
+            if np.count_nonzero(close):
+                crossing = np.zeros(batch, dtype=bool)
+                crossing[close] = segments_cross(edges, p[close], new_p[close])
+                if np.count_nonzero(crossing):
+                    engine.begin_reset(crossing)
+                    resetting = engine.resetting
+        new_h = hp + d_theta
+        any_resetting = np.count_nonzero(resetting) > 0
+        if any_resetting:
+            reset_turn = np.minimum(engine.reset_remaining, turn_step)
+            reset_turn *= engine.reset_direction
+            reset_turn += hp
+            new_p[resetting] = p[resetting]
+            new_h[resetting] = reset_turn[resetting]
 
         frame = engine.step(new_p, new_h, dt=dt, active=active)
+        clock += 1
         if sink is not None:
             sink(slot_path, active, frame, new_p, new_h)
 
-        moved = active & ~resetting
+        moved = active & ~resetting if any_resetting else active
         walked = moved & walking
-        arrived = walked & (v_dist >= remaining - _EPS)
-        k = np.where(arrived, k + 1, k)
-        turned_fully = moved & ~walking & (np.abs(bearing) <= turn_step)
-        walking = np.where(arrived, False, walking | turned_fully)
+        arrived = v_dist >= remaining - _EPS
+        arrived &= walked
+        k += arrived
+        turned_fully = abs_bearing <= turn_step
+        turned_fully &= moved
+        walking |= turned_fully
+        walking &= ~arrived
 
-        totals.add("frames", active)
-        totals.add("resets", frame.reset == _STARTED)
-        totals.add("reset_frames", active & resetting)
-        totals.add("alignment_frames", moved)
-        totals.add("alignment_sum", frame.alignment * moved)
-        totals.add("walking_frames", walked)
-        totals.add("physical_distance", p_dist * walked)
-        totals.add("virtual_distance", frame.virtual_distance * walked)
-        totals.add(
-            "curvature_sum", np.abs(frame.curvature * frame.virtual_distance) * (walked / dt)
-        )
+        data["resets"] += frame.reset == _STARTED
+        data["alignment_frames"] += moved
+        np.add(data["alignment_sum"], frame.alignment, out=data["alignment_sum"], where=moved)
+        data["walking_frames"] += walked
+        np.add(data["physical_distance"], p_dist, out=data["physical_distance"], where=walked)
+        vd = frame.virtual_distance
+        np.add(data["virtual_distance"], vd, out=data["virtual_distance"], where=walked)
+        rate = frame.curvature * vd
+        np.abs(rate, out=rate)
+        rate *= per_second
+        np.add(data["curvature_sum"], rate, out=data["curvature_sum"], where=walked)
 
-        finished = active & ((k >= n_wp) | (totals.data["frames"] >= max_frames))
-        if finished.any():
+        finished = k >= n_wp
+        if clock >= cap_check:
+            finished |= clock - totals.start >= max_frames
+        finished &= active
+        if np.count_nonzero(finished):
             for s in np.flatnonzero(finished):
                 r = results[int(slot_path[s])]
-                totals.flush(int(s), r)
+                totals.flush(int(s), r, clock)
                 r.completed = bool(k[s] >= n_wp[s])
             load(finished)
 
