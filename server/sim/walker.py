@@ -152,12 +152,14 @@ def simulate_paths(
         """Give each slot in ``slots`` the next queued path, or retire it."""
         nonlocal cap_check
         starting = np.zeros(batch, dtype=bool)
+        retired = np.zeros(batch, dtype=bool)
         phys = engine.phys_pos
         for s in np.flatnonzero(slots):
             spec = next(queue, None)
             if spec is None:
                 active[s] = False
                 slot_path[s] = -1
+                retired[s] = True
                 continue
             results[spec.index] = PathResult(index=spec.index, waypoints=len(spec.waypoints))
             waypoints[s, : len(spec.waypoints)] = spec.waypoints
@@ -177,6 +179,12 @@ def simulate_paths(
                 virt_pos=start_v,
                 virt_heading=start_h,
             )
+        if np.count_nonzero(retired):
+            # Park retired slots in a reset, which never progresses since they
+            # no longer move: the engine does not observe users in a reset,
+            # so the rays (most of a frame's cost) are cast for the slots
+            # still walking only. Rows are independent; no result changes.
+            engine.begin_reset(retired)
         if np.count_nonzero(active):
             cap_check = int(totals.start[active].min()) + max_frames
 
