@@ -370,13 +370,23 @@ class EdgeProximity:
     corner two edges tie, and in a room corner two walls are both within the
     trigger distance. ``side[b, e]`` is +1 where point ``b`` lies on the left
     of edge ``e`` (its ``left_normal`` points at the point), else -1; the
-    normals themselves are built only on demand (:meth:`normals`), since the
-    per-frame trigger test needs just their dot products with a heading.
+    sides and normals are built only on demand (:attr:`side`,
+    :meth:`normals`), since most frames need just the distances.
     """
 
     edges: EdgeSet
     distance: FloatArray  # (B, E)
-    side: FloatArray  # (B, E)
+    #: Point minus edge start, edge-major ``(E, B)``, from which ``side`` derives.
+    offset_x: FloatArray
+    offset_y: FloatArray
+
+    @property
+    def side(self) -> FloatArray:
+        """``(B, E)``: +1 where the point is on the left of the edge (or on its line), else -1."""
+        n = self.edges.left_normal
+        left = self.offset_x * n[:, 0, None]
+        left += self.offset_y * n[:, 1, None]
+        return np.where(left < 0.0, -1.0, 1.0).T
 
     @property
     def nearest(self) -> FloatArray:
@@ -424,11 +434,7 @@ def edge_proximity(edges: EdgeSet, points: FloatArray) -> EdgeProximity:
     proj *= proj
     rx += proj
     np.sqrt(rx, out=rx)
-    wx *= edges.left_normal[:, 0, None]
-    wy *= edges.left_normal[:, 1, None]
-    wx += wy
-    side = np.where(wx < 0.0, -1.0, 1.0)
-    return EdgeProximity(edges=edges, distance=rx.T, side=side.T)
+    return EdgeProximity(edges=edges, distance=rx.T, offset_x=wx, offset_y=wy)
 
 
 def in_free_space(edges: EdgeSet, points: FloatArray) -> BoolArray:
