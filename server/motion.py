@@ -113,8 +113,12 @@ def physical_motion(
     turn = scaled
     if math.isfinite(red.max_rotation_rate):
         cap = red.max_rotation_rate * dt
-        over = np.abs(scaled - phi) > cap
-        turn = np.where(over, phi + np.sign(scaled - phi) * cap, turn)
+        injected = scaled - phi
+        over = np.abs(injected) > cap
+        np.sign(injected, out=injected)
+        injected *= cap
+        injected += phi
+        turn = np.where(over, injected, turn)
     if red.min_turn_rate > 0.0:
         # Below the threshold nothing is injected, so the head turn is the virtual turn.
         turn = np.where(np.abs(phi) < red.min_turn_rate * dt, phi, turn)

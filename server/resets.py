@@ -127,10 +127,11 @@ class ResetToCenter(Resetter):
 
     def target_heading(self, q: ResetQuery) -> FloatArray:
         to_c = np.asarray(self.layout.physical.centre) - q.phys_pos
-        tangent = np.stack([-q.normal[:, 1], q.normal[:, 0]], axis=1)
+        normal = q.normal
+        tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
         along = np.einsum("nj,nj->n", tangent, to_c)
         tangent = np.where((along < 0.0)[:, None], -tangent, tangent)
-        into = np.einsum("nj,nj->n", to_c, q.normal) <= 0.0
+        into = np.einsum("nj,nj->n", to_c, normal) <= 0.0
         goal = np.where(into[:, None], tangent, to_c)
         return np.asarray(np.arctan2(goal[:, 1], goal[:, 0]))
 

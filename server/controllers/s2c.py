@@ -68,6 +68,7 @@ class S2CController(Controller):
             self._steer = np.zeros(self.batch)
             self._temp_active = np.zeros(self.batch, dtype=bool)
             self._temp_target = np.zeros((self.batch, 2))
+            self._centre = np.asarray(self.layout.physical.centre, dtype=np.float64)
         self._steer[rows] = 0.0
         self._temp_active[rows] = False
 
@@ -75,16 +76,19 @@ class S2CController(Controller):
         """Vector to the centre or temporary target per row, and its bearing;
         updates the temporary-target state."""
         p = self.params
-        to_c = np.asarray(self.layout.physical.centre) - obs.phys_pos
+        to_c = self._centre - obs.phys_pos
         bearing_c = wrap_angle(np.arctan2(to_c[:, 1], to_c[:, 0]) - obs.phys_heading)
         behind = np.abs(bearing_c) >= math.radians(p.temporary_target_bearing_deg)
         start = behind & ~self._temp_active
         if np.count_nonzero(start):
             side = np.where(bearing_c[start] >= 0.0, 1.0, -1.0)
             ang = obs.phys_heading[start] + side * (math.pi / 2)
-            self._temp_target[start] = obs.phys_pos[start] + p.temporary_target_distance * np.stack(
-                [np.cos(ang), np.sin(ang)], axis=1
-            )
+            offset = np.empty((ang.shape[0], 2))
+            np.cos(ang, out=offset[:, 0])
+            np.sin(ang, out=offset[:, 1])
+            offset *= p.temporary_target_distance
+            offset += obs.phys_pos[start]
+            self._temp_target[start] = offset
         self._temp_active = behind
         if not np.count_nonzero(behind):
             return to_c, bearing_c  # every row steers to the centre

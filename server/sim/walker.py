@@ -233,8 +233,8 @@ def simulate_paths(
             reset_turn = np.minimum(engine.reset_remaining, turn_step)
             reset_turn *= engine.reset_direction
             reset_turn += hp
-            new_p[resetting] = p[resetting]
-            new_h[resetting] = reset_turn[resetting]
+            np.copyto(new_p, p, where=resetting[:, None])
+            np.copyto(new_h, reset_turn, where=resetting)
 
         frame = engine.step(new_p, new_h, dt=dt, active=active)
         clock += 1
