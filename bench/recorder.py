@@ -16,10 +16,10 @@ Printed per part, the median over ``--runs``:
 * ``write 4096``: one flush of all the rows (catch-up transactions of 4,096).
 * ``total``: of + append + write 256, what one recorded pose costs.
 
-The same parts for the ``legacy`` path, the code before the recorder was
-made cheaper (a frozen slots dataclass, ``as_row`` dicts, an ORM
-``insert(FrameRow)`` executemany, and the recorder's old buffer and flush),
-kept here for comparison.
+Before the recorder was made cheaper (a frozen slots dataclass, ``as_row``
+dicts and an ORM ``insert(FrameRow)`` executemany) the same machine measured
+about 25–32 µs per row in total, against about 9–12 µs now (commit fbe551b
+ran both side by side).
 
 Then the overload check, per rate in ``--rate``: rows arrive at that rate for
 ``--seconds`` through the recorder with the server's default settings
@@ -28,7 +28,7 @@ Then the overload check, per rate in ``--rate``: rows arrive at that rate for
 most 100 rows between turns of the loop. Prints the rate reached, rows
 dropped, the largest backlog and the one at the end (a backlog that grows
 run after run will reach the cap and drop), the process's CPU use and the
-rows in the database after ``stop()``, for the current and the legacy path.
+rows in the database after ``stop()``.
 
 Run: ``python bench/recorder.py [--rows 20000] [--runs 5] [--rate 10000,13000]
 [--seconds 5] [--engine-us 50]``.
@@ -38,24 +38,18 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
-import logging
 import statistics
 import tempfile
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from collections.abc import Callable
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import insert
-from sqlalchemy.ext.asyncio import AsyncSession
-
 from protocol.messages import FrameMessage, PoseMessage
 from server.records import FrameRecord
-from server.storage import FrameRecorder, FrameRow, SessionRow, Store
-from server.storage.recorder import CATCH_UP_ROWS
+from server.storage import FrameRecorder, SessionRow, Store
 
 SESSION = "bench-session"
 #: Most rows the overload producer steps before letting the loop turn.
@@ -63,11 +57,7 @@ BURST = 100
 
 
 def inputs(n: int) -> list[tuple[PoseMessage, FrameMessage, float, bool]]:
-    """``n`` poses with frames; one in ten is in a reset, in runs of 90 as a real turn.
-
-    The runs matter to the legacy path: an ORM bulk insert groups rows by which
-    columns are null, so alternating nulls would cost it one statement per row.
-    """
+    """``n`` poses with frames; one in ten is in a reset, in runs of 90 as a real turn."""
     out = []
     for i in range(n):
         resetting = i % 900 >= 810
@@ -92,175 +82,6 @@ def inputs(n: int) -> list[tuple[PoseMessage, FrameMessage, float, bool]]:
     return out
 
 
-# ------------------------------------------------------------------ legacy path
-@dataclass(frozen=True, slots=True)
-class LegacyFrameRecord:
-    """server.records.FrameRecord as it was: a frozen slots dataclass."""
-
-    session_id: str
-    seq: int
-    t: float
-    received_at: float
-    pose_x: float
-    pose_z: float
-    pose_yaw: float
-    rig_x: float
-    rig_z: float
-    rig_yaw: float
-    virtual_x: float
-    virtual_z: float
-    virtual_yaw: float
-    translation: float
-    rotation: float
-    curvature: float
-    alignment: float
-    reset_state: str
-    reset_target_yaw: float | None
-    reset_direction: str | None
-    reset_progress: float | None
-    server_ms: float
-    replied: bool
-
-    @classmethod
-    def of(
-        cls,
-        session_id: str,
-        pose: PoseMessage,
-        frame: FrameMessage,
-        *,
-        received_at: float,
-        replied: bool,
-    ) -> LegacyFrameRecord:
-        return cls(
-            session_id=session_id,
-            seq=pose.seq,
-            t=pose.t,
-            received_at=received_at,
-            pose_x=pose.x,
-            pose_z=pose.z,
-            pose_yaw=pose.yaw,
-            rig_x=frame.rig.x,
-            rig_z=frame.rig.z,
-            rig_yaw=frame.rig.yaw,
-            virtual_x=frame.virtual.x,
-            virtual_z=frame.virtual.z,
-            virtual_yaw=frame.virtual.yaw,
-            translation=frame.gains.translation,
-            rotation=frame.gains.rotation,
-            curvature=frame.gains.curvature,
-            alignment=frame.alignment,
-            reset_state=frame.reset.state,
-            reset_target_yaw=frame.reset.target_yaw,
-            reset_direction=frame.reset.direction,
-            reset_progress=frame.reset.progress,
-            server_ms=frame.server_ms,
-            replied=replied,
-        )
-
-    def as_row(self) -> dict[str, Any]:
-        return {name: getattr(self, name) for name in _LEGACY_FIELDS}
-
-
-_LEGACY_FIELDS = tuple(f.name for f in fields(LegacyFrameRecord))
-
-
-class LegacyStore:
-    """Store.insert_frames as it was: as_row dicts through an ORM insert, one transaction."""
-
-    def __init__(self, store: Store) -> None:
-        self._engine = store.engine
-
-    async def insert_frames(self, records: Sequence[Any]) -> None:
-        if not records:
-            return
-        # Before the change the recorder passed as_row dicts; after it, records.
-        rows = [r if isinstance(r, dict) else r.as_row() for r in records]
-        async with AsyncSession(self._engine) as db, db.begin():
-            await db.execute(insert(FrameRow), rows)
-
-
-class LegacyFrameRecorder:
-    """server.storage.FrameRecorder as it was (its logging left out): a list
-    buffer, a flush that writes whatever has arrived until the buffer is empty,
-    and a stop that cancels a write in progress."""
-
-    def __init__(
-        self,
-        store: Any,
-        *,
-        batch_size: int = 256,
-        flush_interval: float = 0.5,
-        max_buffer: int = 100_000,
-    ) -> None:
-        self._store = store
-        self._batch_size = batch_size
-        self._interval = flush_interval
-        self._max_buffer = max(max_buffer, batch_size)
-        self._buffer: list[Any] = []
-        self._wake = asyncio.Event()
-        self._lock = asyncio.Lock()
-        self._task: asyncio.Task[None] | None = None
-        #: Rows written and rows dropped (buffer overflow or failed writes) so far.
-        self.written = 0
-        self.dropped = 0
-
-    @property
-    def pending(self) -> int:
-        """Rows waiting in memory."""
-        return len(self._buffer)
-
-    def append(self, record: Any) -> None:
-        """Queue one row (never blocks, never touches the database)."""
-        buffer = self._buffer
-        buffer.append(record)
-        if len(buffer) > self._max_buffer:
-            excess = len(buffer) - self._max_buffer
-            del buffer[:excess]
-            self.dropped += excess
-        if len(buffer) >= self._batch_size:
-            self._wake.set()
-
-    def start(self) -> None:
-        """Start the background flusher (call from a running event loop)."""
-        if self._task is None:
-            self._task = asyncio.create_task(self._run(), name="frame-recorder")
-
-    async def stop(self) -> None:
-        """Stop the flusher and write everything still buffered."""
-        if self._task is not None:
-            self._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._task
-            self._task = None
-        await self.flush()
-
-    async def flush(self) -> None:
-        """Write every buffered row now, one ``executemany`` per batch."""
-        async with self._lock:
-            while self._buffer:
-                # Behind (more than a batch waiting): write up to CATCH_UP_ROWS in
-                # one transaction. A write's cost on a busy server is mostly its
-                # round trips through the event loop, not its rows, so fixed
-                # batches fell behind under load (a soak of 20 headsets at 90 Hz
-                # on two cores dropped 5 % of its rows) while larger ones keep up.
-                size = min(max(self._batch_size, len(self._buffer)), CATCH_UP_ROWS)
-                batch = self._buffer[:size]
-                del self._buffer[:size]
-                try:
-                    await self._store.insert_frames(batch)
-                except Exception:
-                    self.dropped += len(batch)
-                else:
-                    self.written += len(batch)
-
-    async def _run(self) -> None:
-        while True:
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), timeout=self._interval)
-            self._wake.clear()
-            await self.flush()
-
-
 # ------------------------------------------------------------------- harness
 @dataclass(frozen=True)
 class Path_:
@@ -271,7 +92,6 @@ class Path_:
 
 
 CURRENT = Path_("current", FrameRecord.of, lambda store: store, FrameRecorder)
-LEGACY = Path_("legacy", LegacyFrameRecord.of, LegacyStore, LegacyFrameRecorder)
 
 
 async def open_store(directory: Path, name: str) -> Store:
@@ -401,21 +221,14 @@ def main() -> None:
     data = inputs(args.rows)
     parts = ("of", "append", "write 256", "write 4096", "total")
 
-    # The legacy recorder's stop cancels a write in progress (losing its
-    # batch, which "written" shows); SQLAlchemy logs the cancelled
-    # connection reset as an error with a traceback.
-    logging.getLogger("sqlalchemy.pool").setLevel(logging.CRITICAL)
-
     async def run_all() -> None:
         with tempfile.TemporaryDirectory(prefix="arc-rdw-bench-") as tmp:
             directory = Path(tmp)
             print(f"µs of CPU per row, median of {args.runs} runs of {args.rows:,} rows")
             print(f"{'path':8} " + " ".join(f"{p:>11}" for p in parts))
-            # The paths take turns, so a change in the machine's load hits both.
-            runs: dict[str, list[dict[str, float]]] = {CURRENT.name: [], LEGACY.name: []}
+            runs: dict[str, list[dict[str, float]]] = {CURRENT.name: []}
             for i in range(args.runs):
-                for path in (CURRENT, LEGACY):
-                    runs[path.name].append(await one_run(path, data, directory, i))
+                runs[CURRENT.name].append(await one_run(CURRENT, data, directory, i))
             for name, results in runs.items():
                 medians = [statistics.median(r[p] for r in results) for p in parts]
                 print(f"{name:8} " + " ".join(f"{m:11.2f}" for m in medians))
@@ -427,7 +240,7 @@ def main() -> None:
                     f"overload: {rate:,.0f} rows/s for {args.seconds:g} s, "
                     f"{args.engine_us:g} µs of engine CPU per row, the recorder's defaults"
                 )
-                for path in (CURRENT, LEGACY):
+                for path in (CURRENT,):
                     o = await overload(
                         path,
                         flood,
