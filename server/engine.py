@@ -301,7 +301,7 @@ class SessionEngine:
         else:
             phys, virt = self._last_rays[0].copy(), self._last_rays[1].copy()
             if n_live:
-                rows = np.flatnonzero(live)
+                rows = live.nonzero()[0]
                 phys[rows], virt[rows] = self._rays.cast(
                     self._p[rows], self._hp[rows], self._v[rows], self._hv[rows], cap
                 )
@@ -385,23 +385,31 @@ class SessionEngine:
         vd *= scale[:, None]
 
         resetting = self._resetting
-        any_resetting = np.count_nonzero(resetting) > 0
+        any_resetting = bool(np.count_nonzero(resetting))
         translation, curvature = red.translation, red.curvature
         if red.rotation_ccw is red.rotation_cw:
             rotation = red.rotation_ccw
         else:
             rotation = np.where(dtheta >= 0.0, red.rotation_ccw, red.rotation_cw)
         if any_resetting:
-            ratio = TWO_PI / self._reset_total
-            self._reset_turned = np.where(
-                resetting, self._reset_turned + dtheta * self._reset_dir, self._reset_turned
-            )
-            vturn = np.where(resetting, dtheta * ratio, vturn)
-            vd = np.where(resetting[:, None], 0.0, vd)
-            vdist = np.where(resetting, 0.0, vdist)
-            translation = np.where(resetting, 1.0, translation)
-            curvature = np.where(resetting, 0.0, curvature)
-            rotation = np.where(resetting, 1.0 / ratio, rotation)
+            # Rows in a reset: the view turns a full circle while the user
+            # turns the long way round, and the user does not move virtually.
+            # (vturn, vd and vdist are this frame's own arrays; the gains are
+            # the controller's, so they are copied before being overwritten.)
+            rows = resetting.nonzero()[0]
+            ratio = TWO_PI / self._reset_total[rows]
+            turn = dtheta[rows]
+            self._reset_turned[rows] += turn * self._reset_dir[rows]
+            vturn[rows] = turn * ratio
+            vd[rows] = 0.0
+            vdist[rows] = 0.0
+            translation = translation.copy()
+            translation[rows] = 1.0
+            curvature = curvature.copy()
+            curvature[rows] = 0.0
+            if rotation is red.rotation_ccw:
+                rotation = rotation.copy()
+            rotation[rows] = 1.0 / ratio
 
         turned = np.abs(vturn) > _TURN_EPSILON
         if any_resetting:
@@ -416,7 +424,7 @@ class SessionEngine:
         else:
             self._first = self._first & ~active
 
-        event = np.where(resetting, np.int8(_PROGRESS), np.int8(_NONE))
+        event = resetting.view(np.int8) * np.int8(_PROGRESS)  # else _NONE (0)
         if np.count_nonzero(self._forced):
             event[self._forced] = _STARTED
             self._forced = np.zeros(b, dtype=bool)
@@ -424,7 +432,7 @@ class SessionEngine:
         if any_resetting:
             tolerance = self.params.reset_tolerance
             done = resetting & (self._reset_turned >= self._reset_total - tolerance)
-            any_done = np.count_nonzero(done) > 0
+            any_done = bool(np.count_nonzero(done))
             if any_done:
                 self._hv = np.where(done, self._reset_heading, self._hv)
                 self._resetting = resetting & ~done
@@ -441,7 +449,7 @@ class SessionEngine:
         if active is not None:
             trigger &= active
         if np.count_nonzero(trigger):
-            trigger &= self._approaching(prox)
+            trigger &= self._approaching(prox, self._clearance)
             if np.count_nonzero(trigger):
                 self._start_reset(trigger, prox)
                 event[trigger] = _STARTED
@@ -469,7 +477,7 @@ class SessionEngine:
             reset_progress=reset_progress,
         )
 
-    def _approaching(self, prox: EdgeProximity) -> BoolArray:
+    def _approaching(self, prox: EdgeProximity, nearest: FloatArray | None = None) -> BoolArray:
         """Within the trigger distance and heading into the nearest edge.
 
         "Into" means against the edge line's normal by more than rounding
@@ -478,29 +486,35 @@ class SessionEngine:
         into both lines: a user passing a corner tangentially is not about to
         collide with it.
         """
-        nearest = prox.nearest
+        if nearest is None:
+            nearest = prox.nearest
         tied = prox.distance <= nearest[:, None] + _TIE_DISTANCE
-        toward = np.all(~tied | (prox.facing(self._hp) < -_TOWARD_EPSILON), axis=1)
-        return np.asarray((nearest < self.params.trigger_distance) & toward)
+        # Toward every tied edge: no tied edge that the heading does not go into.
+        tied &= prox.facing(self._hp) >= -_TOWARD_EPSILON
+        toward = ~tied.any(axis=1)
+        toward &= nearest < self.params.trigger_distance
+        return toward
 
     def _start_reset(self, rows: BoolArray, prox: EdgeProximity) -> None:
-        distance = prox.distance[rows]
+        idx = rows.nonzero()[0]
+        distance = prox.distance[idx]
+        heading, virt_heading = self._hp[idx], self._hv[idx]
         query = ResetQuery(
-            phys_pos=self._p[rows],
-            phys_heading=self._hp[rows],
-            virt_pos=self._v[rows],
-            virt_heading=self._hv[rows],
-            normals=prox.normals(rows),
+            phys_pos=self._p[idx],
+            phys_heading=heading,
+            virt_pos=self._v[idx],
+            virt_heading=virt_heading,
+            normals=prox.normals(idx),
             tied=distance <= distance.min(axis=1)[:, None] + _TIE_DISTANCE,
             close=distance < self.params.trigger_distance,
         )
         target = self.resetter.target_heading(query)
-        short = wrap_angle(target - self._hp[rows])
+        short = wrap_angle(target - heading)
         # The long way round: opposite to the short way (a full turn when aligned).
-        self._reset_dir[rows] = np.where(short > 0.0, -1.0, 1.0)
-        self._reset_total[rows] = TWO_PI - np.abs(short)
-        self._reset_turned[rows] = 0.0
-        self._reset_target[rows] = wrap_angle(target)
-        self._reset_heading[rows] = self._hv[rows]
+        self._reset_dir[idx] = np.where(short > 0.0, -1.0, 1.0)
+        self._reset_total[idx] = TWO_PI - np.abs(short)
+        self._reset_turned[idx] = 0.0
+        self._reset_target[idx] = wrap_angle(target)
+        self._reset_heading[idx] = virt_heading
         self._resetting = self._resetting | rows
 

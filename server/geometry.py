@@ -401,7 +401,7 @@ class EdgeProximity:
         dots *= self.side.T
         return dots.T
 
-    def normals(self, rows: BoolArray | slice = slice(None)) -> FloatArray:
+    def normals(self, rows: BoolArray | IntArray | slice = slice(None)) -> FloatArray:
         """``(n, E, 2)`` edge line normals on each point's side, for ``rows``."""
         side = self.side[rows]
         return np.asarray(self.edges.left_normal[None, :, :] * side[:, :, None])
