@@ -78,6 +78,11 @@ class RepulsionSources:
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
         return cls(edges=edges, group=group, starts=starts)
 
+    @property
+    def count(self) -> int:
+        """Number of sources."""
+        return int(self.starts.shape[0])
+
 
 def _edges_in_order(parts: list[FloatArray]) -> EdgeSet:
     """An EdgeSet whose edges follow ``parts``: a two-point part is one open
@@ -96,33 +101,38 @@ def _edges_in_order(parts: list[FloatArray]) -> EdgeSet:
 
 def repulsive_force(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
     """Negative gradient of ``sum 1/d`` over the sources at ``points`` ``(B, 2)`` -> ``(B, 2)``."""
+    return _repulsion(sources, points, floor).T
+
+
+def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
+    """:func:`repulsive_force` as ``(2, B)``: x components, then y."""
     e = sources.edges
-    # r[0], r[1]: from each edge's nearest point to each point, (B, E) each.
-    r = np.empty((2, points.shape[0], e.size))
-    wx = np.subtract(points[:, 0, None], e.ax, out=r[0])
-    wy = np.subtract(points[:, 1, None], e.ay, out=r[1])
-    t = wx * e.dx
-    t += wy * e.dy
+    start = np.stack([e.ax, e.ay])[:, None, :]  # (2, 1, E)
+    along = np.stack([e.dx, e.dy])[:, None, :]
+    # r: from each edge's nearest point to each point, x and y stacked, (2, B, E).
+    r = points.T[:, :, None] - start
+    t = r * along
+    t = np.add(t[0], t[1], out=t[0])  # (w . d)
     t /= e.length_sq
     np.maximum(t, 0.0, out=t)
     np.minimum(t, 1.0, out=t)
-    wx -= t * e.dx
-    t *= e.dy
-    wy -= t
-    d = wx * wx
-    d += wy * wy
+    r -= t * along
+    d = r * r
+    d = np.add(d[0], d[1], out=d[0])
     np.sqrt(d, out=d)
     np.maximum(d, floor, out=d)
     # Each source acts through its nearest edge; edges tied at a shared vertex
     # have the same nearest point, so they share the weight.
     nearest = np.minimum.reduceat(d, sources.starts, axis=1)[:, sources.group]
     is_nearest = d <= nearest
-    ties = np.add.reduceat(is_nearest, sources.starts, axis=1)[:, sources.group]
     cube = d * d
     cube *= d
-    cube *= ties
+    # Every source has a nearest edge; unless some has two, no edge shares.
+    if np.count_nonzero(is_nearest) != is_nearest.shape[0] * sources.count:
+        cube *= np.add.reduceat(is_nearest, sources.starts, axis=1)[:, sources.group]
     r *= np.divide(is_nearest, cube, out=cube)
-    return r.sum(axis=2).T
+    force: FloatArray = r.sum(axis=2)
+    return force
 
 
 class ApfController(Controller):
@@ -148,9 +158,9 @@ class ApfController(Controller):
 
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
-        force = repulsive_force(self._sources, obs.phys_pos, p.min_distance)
-        bearing = wrap_angle(np.arctan2(force[:, 1], force[:, 0]) - obs.phys_heading)
-        strength = np.hypot(force[:, 0], force[:, 1])
+        fx, fy = _repulsion(self._sources, obs.phys_pos, p.min_distance)
+        bearing = wrap_angle(np.arctan2(fy, fx) - obs.phys_heading)
+        strength = np.hypot(fx, fy)
         steer = np.where(strength > 0.0, np.sign(bearing), 0.0)
         steer[obs.first] = 0.0
         against = np.abs(bearing) > np.pi / 2

@@ -207,7 +207,8 @@ def simulate_paths(
         v_turn = np.minimum(abs_bearing, turn_step)
         v_turn *= np.sign(bearing)
         v_turn[walking] = 0.0
-        v_dist = np.where(walking, np.minimum(remaining, walk_step), 0.0)
+        v_dist = np.minimum(remaining, walk_step)
+        v_dist *= walking  # 0 where turning
 
         p_dist, d_theta = engine.physical_motion_for(v_dist, v_turn, dt)
         heading = np.empty((batch, 2))
@@ -228,7 +229,7 @@ def simulate_paths(
                     engine.begin_reset(crossing)
                     resetting = engine.resetting
         new_h = hp + d_theta
-        any_resetting = np.count_nonzero(resetting) > 0
+        any_resetting = bool(np.count_nonzero(resetting))
         if any_resetting:
             reset_turn = np.minimum(engine.reset_remaining, turn_step)
             reset_turn *= engine.reset_direction
