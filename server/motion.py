@@ -36,7 +36,7 @@ def _curvature_injection(
         virtual_dist = phys_dist / red.translation
     inj = red.curvature * virtual_dist
     if red.min_walk_speed > 0.0:
-        inj = np.where(phys_dist < red.min_walk_speed * dt, 0.0, inj)
+        inj[phys_dist < red.min_walk_speed * dt] = 0.0
     if math.isfinite(red.max_curvature_rate):
         cap = red.max_curvature_rate * dt
         np.maximum(inj, -cap, out=inj)
@@ -56,7 +56,7 @@ def _rotation_injection(red: Redirection, turn: FloatArray, dt: float) -> FloatA
     np.subtract(1.0, inj, out=inj)
     inj *= turn
     if red.min_turn_rate > 0.0:
-        inj = np.where(np.abs(turn) < red.min_turn_rate * dt, 0.0, inj)
+        inj[np.abs(turn) < red.min_turn_rate * dt] = 0.0
     if math.isfinite(red.max_rotation_rate):
         cap = red.max_rotation_rate * dt
         np.maximum(inj, -cap, out=inj)
@@ -88,8 +88,8 @@ def virtual_motion(
     c_inj = _curvature_injection(red, phys_dist, dt, vdist)
     if red.exclusive:
         r_inj = _rotation_injection(red, dtheta, dt)
-        use_c = np.abs(c_inj) >= np.abs(r_inj)
-        return vdist, dtheta - np.where(use_c, c_inj, r_inj)
+        np.copyto(r_inj, c_inj, where=np.abs(c_inj) >= np.abs(r_inj))
+        return vdist, dtheta - r_inj
     own_turn = dtheta - c_inj
     return vdist, own_turn - _rotation_injection(red, own_turn, dt)
 
@@ -118,9 +118,9 @@ def physical_motion(
         np.sign(injected, out=injected)
         injected *= cap
         injected += phi
-        turn = np.where(over, injected, turn)
+        np.copyto(turn, injected, where=over)
     if red.min_turn_rate > 0.0:
         # Below the threshold nothing is injected, so the head turn is the virtual turn.
-        turn = np.where(np.abs(phi) < red.min_turn_rate * dt, phi, turn)
-    dtheta = np.where(virtual_dist > 0.0, walk_turn, turn)
-    return phys_dist, dtheta
+        np.copyto(turn, phi, where=np.abs(phi) < red.min_turn_rate * dt)
+    np.copyto(turn, walk_turn, where=virtual_dist > 0.0)
+    return phys_dist, turn
