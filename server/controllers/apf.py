@@ -51,12 +51,17 @@ class RepulsionSources:
     """The potential's sources: every wall edge on its own, obstacle edges by obstacle.
 
     ``group[e]`` numbers the source each edge belongs to; ``starts`` are the
-    first edge of each source (edges are stored source by source).
+    first edge of each source (edges are stored source by source) and
+    ``sizes`` their numbers of edges. ``start_xy`` and ``along_xy`` are the
+    edge starts and vectors as ``(2, 1, E)`` (x row, y row), for the force.
     """
 
     edges: EdgeSet
     group: IntArray
     starts: IntArray
+    sizes: IntArray
+    start_xy: FloatArray
+    along_xy: FloatArray
 
     @classmethod
     def of(cls, env: Environment) -> RepulsionSources:
@@ -76,7 +81,14 @@ class RepulsionSources:
         edges = _edges_in_order(rings)
         group = np.repeat(np.arange(len(sizes)), sizes)
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-        return cls(edges=edges, group=group, starts=starts)
+        return cls(
+            edges=edges,
+            group=group,
+            starts=starts,
+            sizes=np.asarray(sizes, dtype=np.intp),
+            start_xy=np.stack([edges.ax, edges.ay])[:, None, :],
+            along_xy=np.stack([edges.dx, edges.dy])[:, None, :],
+        )
 
     @property
     def count(self) -> int:
@@ -107,10 +119,9 @@ def repulsive_force(sources: RepulsionSources, points: FloatArray, floor: float)
 def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
     """:func:`repulsive_force` as ``(2, B)``: x components, then y."""
     e = sources.edges
-    start = np.stack([e.ax, e.ay])[:, None, :]  # (2, 1, E)
-    along = np.stack([e.dx, e.dy])[:, None, :]
+    along = sources.along_xy
     # r: from each edge's nearest point to each point, x and y stacked, (2, B, E).
-    r = points.T[:, :, None] - start
+    r = points.T[:, :, None] - sources.start_xy
     t = r * along
     t = np.add(t[0], t[1], out=t[0])  # (w . d)
     t /= e.length_sq
@@ -123,13 +134,13 @@ def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> F
     np.maximum(d, floor, out=d)
     # Each source acts through its nearest edge; edges tied at a shared vertex
     # have the same nearest point, so they share the weight.
-    nearest = np.minimum.reduceat(d, sources.starts, axis=1)[:, sources.group]
+    nearest = np.minimum.reduceat(d, sources.starts, axis=1).repeat(sources.sizes, axis=1)
     is_nearest = d <= nearest
     cube = d * d
     cube *= d
     # Every source has a nearest edge; unless some has two, no edge shares.
     if np.count_nonzero(is_nearest) != is_nearest.shape[0] * sources.count:
-        cube *= np.add.reduceat(is_nearest, sources.starts, axis=1)[:, sources.group]
+        cube *= np.add.reduceat(is_nearest, sources.starts, axis=1).repeat(sources.sizes, axis=1)
     r *= np.divide(is_nearest, cube, out=cube)
     force: FloatArray = r.sum(axis=2)
     return force
