@@ -13,7 +13,7 @@ hits nothing returns ``inf``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,6 +65,14 @@ class EdgeSet:
     length_sq: FloatArray
     #: Unit normals to the left of each edge direction, ``(E, 2)``.
     left_normal: FloatArray
+    #: Edge starts and edge vectors as ``(2, E, 1)`` (x row, y row), for
+    #: queries that treat both coordinates in one operation.
+    start_xy: FloatArray = field(init=False, repr=False)
+    along_xy: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start_xy", np.stack([self.ax, self.ay])[:, :, None])
+        object.__setattr__(self, "along_xy", np.stack([self.dx, self.dy])[:, :, None])
 
     @classmethod
     def from_rings(cls, rings: Sequence[FloatArray | Sequence[Sequence[float]]]) -> EdgeSet:
@@ -417,24 +425,20 @@ def edge_proximity(edges: EdgeSet, points: FloatArray) -> EdgeProximity:
     """
     # Computed edge-major, (E, B), and returned as (B, E) views: the per-frame
     # reductions over the edges (the nearest distance, ties) then run across
-    # contiguous rows instead of along many short ones.
-    ax, ay, dx, dy = edges.ax[:, None], edges.ay[:, None], edges.dx[:, None], edges.dy[:, None]
-    wx = points[:, 0] - ax
-    wy = points[:, 1] - ay
-    proj = wx * dx
-    proj += wy * dy
+    # contiguous rows instead of along many short ones. x and y are stacked,
+    # (2, E, B), and the dot products add the two halves.
+    w = points.T[:, None, :] - edges.start_xy  # point minus edge start
+    r = w * edges.along_xy
+    proj = r[0] + r[1]
     proj /= edges.length_sq[:, None]
     np.maximum(proj, 0.0, out=proj)
     np.minimum(proj, 1.0, out=proj)
-    rx = proj * dx
-    np.subtract(wx, rx, out=rx)
-    proj *= dy
-    np.subtract(wy, proj, out=proj)
-    rx *= rx
-    proj *= proj
-    rx += proj
-    np.sqrt(rx, out=rx)
-    return EdgeProximity(edges=edges, distance=rx.T, offset_x=wx, offset_y=wy)
+    np.multiply(proj, edges.along_xy, out=r)
+    np.subtract(w, r, out=r)  # point minus closest point
+    r *= r
+    distance = np.add(r[0], r[1], out=proj)
+    np.sqrt(distance, out=distance)
+    return EdgeProximity(edges=edges, distance=distance.T, offset_x=w[0], offset_y=w[1])
 
 
 def in_free_space(edges: EdgeSet, points: FloatArray) -> BoolArray:
