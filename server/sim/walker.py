@@ -138,11 +138,12 @@ def simulate_paths(
     n_wp = np.zeros(batch, dtype=np.intp)
     slot_path = np.full(batch, -1, dtype=np.intp)
     k = np.zeros(batch, dtype=np.intp)
+    #: The waypoint each slot is heading for, ``waypoints[slot, k]``.
+    goal = np.zeros((batch, 2))
     walking = np.zeros(batch, dtype=bool)
     active = np.zeros(batch, dtype=bool)
     totals = _Totals(batch)
     data = totals.data
-    rows = np.arange(batch)
     #: Frames simulated so far (the frame number of the next frame).
     clock = 0
     #: No active path can reach ``max_frames`` before this frame.
@@ -169,6 +170,7 @@ def simulate_paths(
             phys[s] = spec.phys_start
         if np.count_nonzero(starting):
             k[starting] = 0
+            goal[starting] = waypoints[starting, 0]
             walking[starting] = False
             active[starting] = True
             totals.clear(starting, clock)
@@ -198,7 +200,7 @@ def simulate_paths(
     while np.count_nonzero(active):
         v, hv = engine.virt_pos, engine.virt_heading
         p, hp = engine.phys_pos, engine.phys_heading
-        to = waypoints[rows, np.minimum(k, max_wp - 1)] - v
+        to = goal - v
         remaining = np.hypot(to[:, 0], to[:, 1])
         bearing = wrap_angle(np.arctan2(to[:, 1], to[:, 0]) - hv)
         abs_bearing = np.abs(bearing)
@@ -246,7 +248,10 @@ def simulate_paths(
         walked = moved & walking
         arrived = v_dist >= remaining - _EPS
         arrived &= walked
-        k += arrived
+        if np.count_nonzero(arrived):
+            k += arrived
+            new_goal = arrived.nonzero()[0]
+            goal[new_goal] = waypoints[new_goal, np.minimum(k[new_goal], max_wp - 1)]
         turned_fully = abs_bearing <= turn_step
         turned_fully &= moved
         walking |= turned_fully
