@@ -391,9 +391,12 @@ class EdgeProximity:
     @property
     def side(self) -> FloatArray:
         """``(B, E)``: +1 where the point is on the left of the edge (or on its line), else -1."""
+        return self._sides(slice(None))
+
+    def _sides(self, rows: BoolArray | IntArray | slice) -> FloatArray:
         n = self.edges.left_normal
-        left = self.offset_x * n[:, 0, None]
-        left += self.offset_y * n[:, 1, None]
+        left = self.offset_x[:, rows] * n[:, 0, None]
+        left += self.offset_y[:, rows] * n[:, 1, None]
         return np.where(left < 0.0, -1.0, 1.0).T
 
     @property
@@ -411,7 +414,7 @@ class EdgeProximity:
 
     def normals(self, rows: BoolArray | IntArray | slice = slice(None)) -> FloatArray:
         """``(n, E, 2)`` edge line normals on each point's side, for ``rows``."""
-        side = self.side[rows]
+        side = self._sides(rows)
         return np.asarray(self.edges.left_normal[None, :, :] * side[:, :, None])
 
 

@@ -24,6 +24,8 @@ from .layouts import Layout
 #: candidates include the directions exactly parallel to axis-aligned walls,
 #: whose dot product with the normal is ~1e-16 and must not count as "away".
 _AWAY_EPSILON = 1e-6
+#: Multiplies a swapped (y, x) vector into its +90 deg rotation (-y, x).
+_TURN_LEFT = np.array([-1.0, 1.0])
 
 __all__ = ["RESETTERS", "ArcResetter", "ResetQuery", "ResetToCenter", "Resetter", "create_resetter"]
 
@@ -128,7 +130,7 @@ class ResetToCenter(Resetter):
     def target_heading(self, q: ResetQuery) -> FloatArray:
         to_c = np.asarray(self.layout.physical.centre) - q.phys_pos
         normal = q.normal
-        tangent = np.stack([-normal[:, 1], normal[:, 0]], axis=1)
+        tangent = normal[:, ::-1] * _TURN_LEFT  # (-n_y, n_x)
         along = np.einsum("nj,nj->n", tangent, to_c)
         tangent = np.where((along < 0.0)[:, None], -tangent, tangent)
         into = np.einsum("nj,nj->n", to_c, normal) <= 0.0
