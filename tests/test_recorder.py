@@ -14,34 +14,18 @@ import asyncio
 import logging
 import random
 from collections.abc import Awaitable, Callable
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import pytest
 from sqlalchemy.dialects import postgresql, sqlite
+from test_storage import session_row
 
 from protocol.messages import FrameMessage, PoseMessage
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
 from server.settings import Settings
-from server.storage import FrameRecorder, FrameRow, SessionRow, Store
+from server.storage import FrameRecorder, FrameRow, Store
 from server.storage.store import _FrameInsert
-
-
-def session_row(session_id: str) -> SessionRow:
-    return SessionRow(
-        id=session_id,
-        layout_name="paper-a",
-        layout_digest="0" * 64,
-        controller_name="arc",
-        controller_params="{}",
-        virtual_start_x=0.0,
-        virtual_start_z=0.0,
-        virtual_start_yaw=0.0,
-        started_at=datetime.now(UTC),
-        frame_count=0,
-    )
-
 
 #: Floats that a careless conversion would change: repeating binary fractions,
 #: the extremes of a double, integral values (must stay float, not int).
