@@ -234,7 +234,8 @@ class AlignmentRays:
     for about half the work. The right ray lies on the left ray's line, so
     one line intersection serves both (the right ray's parameter is the left
     one's negation, exactly); the two edge sets are stacked so that every
-    array operation covers both environments.
+    array operation covers both environments, on contiguous ``(B, E)``
+    blocks (the edge constants are kept broadcast to the largest batch seen).
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> phys, virt = AlignmentRays(square, square).cast(
@@ -244,21 +245,26 @@ class AlignmentRays:
     ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
     """
 
-    __slots__ = ("_ax", "_ay", "_dx", "_dy", "_first", "_second", "_sizes", "_split")
+    __slots__ = ("_bounds", "_edges", "_first", "_rows", "_second", "_sizes")
 
     def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
         self._first, self._second = first, second
-        self._split = first.size
         self._sizes = np.array([first.size, second.size], dtype=np.intp)
+        self._bounds = np.array([0, first.size], dtype=np.intp)
+        # ax, ay, dx, dy of both edge sets, one row per user: (4, rows, E).
+        fields = ("ax", "ay", "dx", "dy")
+        self._edges = np.stack(
+            [np.concatenate([getattr(first, f), getattr(second, f)]) for f in fields]
+        )[:, None, :]
+        self._rows = 1
 
-        def column(a: FloatArray, b: FloatArray) -> FloatArray:
-            return np.concatenate([a, b])[:, None]
-
-        # (E, 1) columns for the (E, K, B) rays-by-users layout below.
-        self._ax = column(first.ax, second.ax)
-        self._ay = column(first.ay, second.ay)
-        self._dx = column(first.dx, second.dx)[:, :, None]
-        self._dy = column(first.dy, second.dy)[:, :, None]
+    def _edge_rows(self, b: int) -> FloatArray:
+        if b > self._rows:
+            self._edges = np.ascontiguousarray(
+                np.broadcast_to(self._edges[:, :1], (4, b, self._edges.shape[2]))
+            )
+            self._rows = b
+        return self._edges[:, :b]
 
     def cast(
         self,
@@ -275,46 +281,45 @@ class AlignmentRays:
             return _three_rays(self._first, pos1, heading1, cap), _three_rays(
                 self._second, pos2, heading2, cap
             )
-        # Per environment: origin x, y, then sin h, cos h, -sin h, so that the
-        # forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
-        q = np.empty((2, 5, b))
-        q[0, 0:2] = pos1.T
-        q[1, 0:2] = pos2.T
-        q[0, 3] = heading1
-        q[1, 3] = heading2
-        np.sin(q[:, 3], out=q[:, 2])
-        np.cos(q[:, 3], out=q[:, 3])
-        np.negative(q[:, 2], out=q[:, 4])
-        qe = q.repeat(self._sizes, axis=0)  # (E, 5, B), edge-major
-        wx = self._ax - qe[:, 0]  # (E, B)
-        wy = self._ay - qe[:, 1]
-        ux, uy = qe[:, 3:5], qe[:, 2:4]  # (E, 2, B): forward and left
-        # The operations of ray_distances, in the same order, on (E, 2, B).
-        denom = ux * self._dy
-        denom -= uy * self._dx
-        s = wx[:, None, :] * uy
-        s -= wy[:, None, :] * ux
-        t_num = wx * self._dy[:, :, 0]
-        t_num -= wy * self._dx[:, :, 0]
-        t = np.empty((qe.shape[0], 3, b))
+        ax, ay, dx, dy = self._edge_rows(b)  # (B, E) each
+        # Per user and environment: origin x, y, then sin h, cos h, -sin h, so
+        # that the forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
+        q = np.empty((5, b, 2))
+        q[0:2, :, 0] = pos1.T
+        q[0:2, :, 1] = pos2.T
+        q[3, :, 0] = heading1
+        q[3, :, 1] = heading2
+        np.sin(q[3], out=q[2])
+        np.cos(q[3], out=q[3])
+        np.negative(q[2], out=q[4])
+        qe = q.repeat(self._sizes, axis=2)  # (5, B, E)
+        wx = ax - qe[0]
+        wy = ay - qe[1]
+        ux, uy = qe[3:5], qe[2:4]  # (2, B, E): forward and left
+        # The operations of ray_distances, in the same order.
+        denom = ux * dy
+        denom -= uy * dx
+        s = wx * uy
+        s -= wy * ux
+        t_num = wx * dy
+        t_num -= wy * dx
+        t = np.empty((3, *t_num.shape))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             np.reciprocal(denom, out=denom)
-            np.multiply(t_num[:, None, :], denom, out=t[:, :2])
+            np.multiply(t_num, denom, out=t[:2])
             s *= denom
-            np.negative(t[:, 1], out=t[:, 2])  # the right ray: the left line, backwards
+            np.negative(t[1], out=t[2])  # the right ray: the left line, backwards
             on_edge = s >= -_VERTEX_SLACK
             on_edge &= s <= 1.0 + _VERTEX_SLACK
             hit = t >= 0.0
-            hit[:, :2] &= on_edge
-            hit[:, 2] &= on_edge[:, 1]
+            hit[:2] &= on_edge
+            hit[2] &= on_edge[1]
             # Misses become NaN (x 0/0), which fmin skips: far cheaper than a
             # masked assignment, and a hit keeps its exact value (x 1).
             t *= np.divide(hit, hit)
-            out = np.empty((2, 3, b))
-            np.fmin.reduce(t[: self._split], axis=0, out=out[0])
-            np.fmin.reduce(t[self._split :], axis=0, out=out[1])
+            out = np.fmin.reduceat(t, self._bounds, axis=2)  # (3, B, 2)
         np.fmin(out, cap, out=out)  # a ray that hit nothing (NaN) gets the cap, as min(inf, cap)
-        rays = out.transpose(0, 2, 1).copy()  # (2, B, 3)
+        rays = out.transpose(2, 1, 0).copy()  # (2, B, 3)
         return rays[0], rays[1]
 
 
