@@ -248,14 +248,10 @@ class SessionEngine:
         """``(B, 3)`` rig poses ``(x, y, heading)``: virtual = rig o physical."""
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
-        # virtual - R(angle) physical, both columns at once:
-        # R p = (c px - s py, c py + s px).
-        turned = self._p * c[:, None]
-        swapped = self._p[:, ::-1] * s[:, None]
-        np.negative(swapped[:, 0], out=swapped[:, 0])
-        turned += swapped
+        px, py = self._p[:, 0], self._p[:, 1]
         rig = np.empty((self.batch, 3))
-        np.subtract(self._v, turned, out=rig[:, :2])
+        np.subtract(self._v[:, 0], c * px - s * py, out=rig[:, 0])
+        np.subtract(self._v[:, 1], s * px + c * py, out=rig[:, 1])
         rig[:, 2] = wrap_angle(angle)
         return rig
 
@@ -373,16 +369,19 @@ class SessionEngine:
         dtheta = wrap_angle(new_hp - self._hp)
         vdist, vturn = virtual_motion(red, phys_dist, dtheta, dt)
 
-        # Physical displacement seen through the rig, scaled to virtual metres:
-        # (c dx - s dy, c dy + s dx) * scale, both columns at once.
+        # Physical displacement seen through the rig, scaled to virtual metres.
+        # (Column by column: (B, 2) operations broadcasting a (B, 1) factor
+        # run one tiny loop per row.)
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
         scale = np.divide(vdist, phys_dist, out=np.zeros(b), where=phys_dist > 0.0)
-        vd = dp * c[:, None]
-        swapped = dp[:, ::-1] * s[:, None]
-        np.negative(swapped[:, 0], out=swapped[:, 0])
-        vd += swapped
-        vd *= scale[:, None]
+        dx, dy = dp[:, 0], dp[:, 1]
+        vdx = c * dx
+        vdx -= s * dy
+        vdx *= scale
+        vdy = s * dx
+        vdy += c * dy
+        vdy *= scale
 
         resetting = self._resetting
         any_resetting = bool(np.count_nonzero(resetting))
@@ -401,7 +400,8 @@ class SessionEngine:
             turn = dtheta[rows]
             self._reset_turned[rows] += turn * self._reset_dir[rows]
             vturn[rows] = turn * ratio
-            vd[rows] = 0.0
+            vdx[rows] = 0.0
+            vdy[rows] = 0.0
             vdist[rows] = 0.0
             translation = translation.copy()
             translation[rows] = 1.0
@@ -417,7 +417,10 @@ class SessionEngine:
         self.controller.commit(plan.obs, red, turned)
         self._p = new_p
         self._hp = wrap_angle(new_hp)
-        self._v = self._v + vd
+        v = np.empty((b, 2))
+        np.add(self._v[:, 0], vdx, out=v[:, 0])
+        np.add(self._v[:, 1], vdy, out=v[:, 1])
+        self._v = v
         self._hv = wrap_angle(self._hv + vturn)
         if active is None:
             self._first = np.zeros(b, dtype=bool)
@@ -488,10 +491,12 @@ class SessionEngine:
         """
         if nearest is None:
             nearest = prox.nearest
-        tied = prox.distance <= nearest[:, None] + _TIE_DISTANCE
+        # Edge-major (E, B): proximity arrays are stored that way.
+        distance, facing = prox.distance.T, prox.facing(self._hp).T
+        tied = distance <= nearest + _TIE_DISTANCE
         # Toward every tied edge: no tied edge that the heading does not go into.
-        tied &= prox.facing(self._hp) >= -_TOWARD_EPSILON
-        toward = ~tied.any(axis=1)
+        tied &= facing >= -_TOWARD_EPSILON
+        toward = ~tied.any(axis=0)
         toward &= nearest < self.params.trigger_distance
         return toward
 

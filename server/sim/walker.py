@@ -213,11 +213,10 @@ def simulate_paths(
         v_dist *= walking  # 0 where turning
 
         p_dist, d_theta = engine.physical_motion_for(v_dist, v_turn, dt)
-        heading = np.empty((batch, 2))
-        np.cos(hp, out=heading[:, 0])
-        np.sin(hp, out=heading[:, 1])
-        heading *= p_dist[:, None]
-        new_p = p + heading
+        new_p = np.empty((batch, 2))
+        np.multiply(np.cos(hp), p_dist, out=new_p[:, 0])
+        np.multiply(np.sin(hp), p_dist, out=new_p[:, 1])
+        new_p += p
         resetting = engine.resetting
         # A step that would cross a physical edge forces a reset instead. Only
         # a step longer than the clearance can cross, so test just those rows.
