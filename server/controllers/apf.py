@@ -52,16 +52,13 @@ class RepulsionSources:
 
     ``group[e]`` numbers the source each edge belongs to; ``starts`` are the
     first edge of each source (edges are stored source by source) and
-    ``sizes`` their numbers of edges. ``start_xy`` and ``along_xy`` are the
-    edge starts and vectors as ``(2, 1, E)`` (x row, y row), for the force.
+    ``sizes`` their numbers of edges.
     """
 
     edges: EdgeSet
     group: IntArray
     starts: IntArray
     sizes: IntArray
-    start_xy: FloatArray
-    along_xy: FloatArray
 
     @classmethod
     def of(cls, env: Environment) -> RepulsionSources:
@@ -86,8 +83,6 @@ class RepulsionSources:
             group=group,
             starts=starts,
             sizes=np.asarray(sizes, dtype=np.intp),
-            start_xy=np.stack([edges.ax, edges.ay])[:, None, :],
-            along_xy=np.stack([edges.dx, edges.dy])[:, None, :],
         )
 
     @property
@@ -118,13 +113,15 @@ def repulsive_force(sources: RepulsionSources, points: FloatArray, floor: float)
 
 def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
     """:func:`repulsive_force` as ``(2, B)``: x components, then y."""
+    # Edge-major, (E, B), so that each operation runs one loop per edge over
+    # all users and the per-source reductions run across rows.
     e = sources.edges
-    along = sources.along_xy
-    # r: from each edge's nearest point to each point, x and y stacked, (2, B, E).
-    r = points.T[:, :, None] - sources.start_xy
+    along = e.along_xy
+    # r: from each edge's nearest point to each point, x and y stacked, (2, E, B).
+    r = points.T[:, None, :] - e.start_xy
     t = r * along
     t = np.add(t[0], t[1], out=t[0])  # (w . d)
-    t /= e.length_sq
+    t /= e.length_sq[:, None]
     np.maximum(t, 0.0, out=t)
     np.minimum(t, 1.0, out=t)
     r -= t * along
@@ -134,15 +131,17 @@ def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> F
     np.maximum(d, floor, out=d)
     # Each source acts through its nearest edge; edges tied at a shared vertex
     # have the same nearest point, so they share the weight.
-    nearest = np.minimum.reduceat(d, sources.starts, axis=1).repeat(sources.sizes, axis=1)
+    nearest = np.minimum.reduceat(d, sources.starts, axis=0).repeat(sources.sizes, axis=0)
     is_nearest = d <= nearest
     cube = d * d
     cube *= d
     # Every source has a nearest edge; unless some has two, no edge shares.
-    if np.count_nonzero(is_nearest) != is_nearest.shape[0] * sources.count:
-        cube *= np.add.reduceat(is_nearest, sources.starts, axis=1).repeat(sources.sizes, axis=1)
+    if np.count_nonzero(is_nearest) != is_nearest.shape[1] * sources.count:
+        cube *= np.add.reduceat(is_nearest, sources.starts, axis=0).repeat(sources.sizes, axis=0)
     r *= np.divide(is_nearest, cube, out=cube)
-    force: FloatArray = r.sum(axis=2)
+    # Sum over the edges user by user, (2, B, E) contiguous: the summation
+    # order of a row-wise sum.
+    force: FloatArray = r.transpose(0, 2, 1).copy().sum(axis=2)
     return force
 
 
