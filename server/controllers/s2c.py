@@ -126,8 +126,10 @@ class S2CController(Controller):
         ccw_side = steer >= 0.0
         ccw = np.where(ccw_side, with_gain, against_gain)
         cw = np.where(ccw_side, against_gain, with_gain)
+        translation = np.empty(obs.batch)
+        translation.fill(1.0)  # (np.ones costs a Python-level call per frame)
         return Redirection(
-            translation=np.ones(obs.batch),
+            translation=translation,
             curvature=steer / p.curvature_radius,
             rotation_ccw=ccw,
             rotation_cw=cw,
