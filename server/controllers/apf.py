@@ -156,6 +156,11 @@ class ApfController(Controller):
         if hasattr(self, "_sources"):
             return  # no per-user state; the sources depend on the layout only
         self._sources = RepulsionSources.of(self.layout.physical)
+        # The force is a function of the position alone, and most users do
+        # not move on a given frame (turning, resetting): it is recomputed
+        # for the rows whose position changed since it was last computed.
+        self._force_at = np.full((self.batch, 2), np.nan)
+        self._force = np.zeros((2, self.batch))
         p = self.params
         # Rotation gains by steering direction (-1, 0, +1), counter-clockwise
         # and clockwise turns.
@@ -168,7 +173,18 @@ class ApfController(Controller):
 
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
-        fx, fy = _repulsion(self._sources, obs.phys_pos, p.min_distance)
+        pos, at = obs.phys_pos, self._force_at
+        moved = pos[:, 0] != at[:, 0]
+        moved |= pos[:, 1] != at[:, 1]
+        n_moved = np.count_nonzero(moved)
+        if n_moved == moved.shape[0]:
+            self._force = _repulsion(self._sources, pos, p.min_distance)
+            self._force_at = pos.copy()
+        elif n_moved:
+            rows = moved.nonzero()[0]
+            at[rows] = pos[rows]
+            self._force[:, rows] = _repulsion(self._sources, at[rows], p.min_distance)
+        fx, fy = self._force
         bearing = wrap_angle(np.arctan2(fy, fx) - obs.phys_heading)
         strength = np.hypot(fx, fy)
         steer = np.where(strength > 0.0, np.sign(bearing), 0.0)
