@@ -35,6 +35,7 @@ from .geometry import (
     BoolArray,
     EdgeProximity,
     FloatArray,
+    IntArray,
     edge_proximity,
     wrap_angle,
 )
@@ -452,10 +453,13 @@ class SessionEngine:
         if active is not None:
             trigger &= active
         if np.count_nonzero(trigger):
-            trigger &= self._approaching(prox, self._clearance)
-            if np.count_nonzero(trigger):
+            rows = trigger.nonzero()[0]
+            rows = rows[self._approaching(prox, self._clearance, rows)]
+            if rows.size:
+                trigger = np.zeros(b, dtype=bool)
+                trigger[rows] = True
                 self._start_reset(trigger, prox)
-                event[trigger] = _STARTED
+                event[rows] = _STARTED
 
         self._plan = None
         in_reset = event != _NONE
@@ -480,24 +484,30 @@ class SessionEngine:
             reset_progress=reset_progress,
         )
 
-    def _approaching(self, prox: EdgeProximity, nearest: FloatArray | None = None) -> BoolArray:
+    def _approaching(
+        self, prox: EdgeProximity, nearest: FloatArray | None = None, rows: IntArray | None = None
+    ) -> BoolArray:
         """Within the trigger distance and heading into the nearest edge.
 
         "Into" means against the edge line's normal by more than rounding
         (walking exactly parallel to a wall must not trigger on a 1e-16
         cosine). At a convex corner, where two edges tie, the heading must go
         into both lines: a user passing a corner tangentially is not about to
-        collide with it.
+        collide with it. Only for ``rows`` (indices) if given, else for every row.
         """
         if nearest is None:
             nearest = prox.nearest
-        # Edge-major (E, B): proximity arrays are stored that way.
-        distance, facing = prox.distance.T, prox.facing(self._hp).T
-        tied = distance <= nearest + _TIE_DISTANCE
+        if rows is None:
+            rows = np.arange(self.batch)
+        near = nearest[rows]
+        # Edge-major (E, n): proximity arrays are stored that way.
+        distance = prox.distance.T[:, rows]
+        facing = prox.facing(self._hp[rows], rows).T
+        tied = distance <= near + _TIE_DISTANCE
         # Toward every tied edge: no tied edge that the heading does not go into.
         tied &= facing >= -_TOWARD_EPSILON
         toward = ~tied.any(axis=0)
-        toward &= nearest < self.params.trigger_distance
+        toward &= near < self.params.trigger_distance
         return toward
 
     def _start_reset(self, rows: BoolArray, prox: EdgeProximity) -> None:

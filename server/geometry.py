@@ -409,12 +409,15 @@ class EdgeProximity:
         """``(B,)`` distance to the nearest edge."""
         return np.asarray(self.distance.min(axis=1))
 
-    def facing(self, headings: FloatArray) -> FloatArray:
-        """``(B, E)`` cosine between each heading and each edge's normal toward the point."""
+    def facing(
+        self, headings: FloatArray, rows: BoolArray | IntArray | slice = slice(None)
+    ) -> FloatArray:
+        """``(n, E)`` cosine between each heading and each edge's normal toward the
+        point, for the points ``rows`` (``headings`` are theirs)."""
         n = self.edges.left_normal
-        dots = n[:, 0, None] * np.cos(headings)  # (E, B), like edge_proximity
+        dots = n[:, 0, None] * np.cos(headings)  # (E, n), like edge_proximity
         dots += n[:, 1, None] * np.sin(headings)
-        dots *= self.side.T
+        dots *= self._sides(rows).T
         return dots.T
 
     def normals(self, rows: BoolArray | IntArray | slice = slice(None)) -> FloatArray:
