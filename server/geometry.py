@@ -41,6 +41,8 @@ BoolArray = NDArray[np.bool_]
 #: hits one of the two edges that share it instead of slipping between them.
 _VERTEX_SLACK = 1e-12
 _TWO_PI = 2.0 * np.pi
+_PI_ARRAY = np.array(np.pi)
+_TWO_PI_ARRAY = np.array(_TWO_PI)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -157,10 +159,12 @@ def wrap_angle(angle: FloatArray | float) -> FloatArray:
     -1.5707963267948966
     """
     if type(angle) is np.ndarray and angle.ndim and angle.dtype == np.float64:
-        # The per-frame case: the same three operations, in place on one temporary.
-        out = angle + np.pi
-        np.remainder(out, _TWO_PI, out=out)
-        out -= np.pi
+        # The per-frame case: the same three operations, in place on one
+        # temporary, with the constants as float64 arrays (a Python float
+        # operand costs a conversion per call).
+        out = angle + _PI_ARRAY
+        np.remainder(out, _TWO_PI_ARRAY, out=out)
+        out -= _PI_ARRAY
         return out
     return np.asarray((np.asarray(angle) + np.pi) % _TWO_PI - np.pi, dtype=np.float64)
 
