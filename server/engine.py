@@ -532,4 +532,3 @@ class SessionEngine:
         self._reset_target[idx] = wrap_angle(target)
         self._reset_heading[idx] = virt_heading
         self._resetting = self._resetting | rows
-

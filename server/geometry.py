@@ -162,7 +162,7 @@ def wrap_angle(angle: FloatArray | float) -> FloatArray:
         # The per-frame case: the same three operations, in place on one
         # temporary, with the constants as float64 arrays (a Python float
         # operand costs a conversion per call).
-        out = angle + _PI_ARRAY
+        out: FloatArray = angle + _PI_ARRAY
         np.remainder(out, _TWO_PI_ARRAY, out=out)
         out -= _PI_ARRAY
         return out
