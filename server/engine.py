@@ -37,6 +37,7 @@ from .geometry import (
     BoolArray,
     EdgeProximity,
     FloatArray,
+    IntArray,
     edge_proximity,
     wrap_angle,
 )
@@ -268,14 +269,10 @@ class SessionEngine:
         """``(B, 3)`` rig poses ``(x, y, heading)``: virtual = rig o physical."""
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
-        # virtual - R(angle) physical, both columns at once:
-        # R p = (c px - s py, c py + s px).
-        turned = self._p * c[:, None]
-        swapped = self._p[:, ::-1] * s[:, None]
-        np.negative(swapped[:, 0], out=swapped[:, 0])
-        turned += swapped
+        px, py = self._p[:, 0], self._p[:, 1]
         rig = np.empty((self.batch, 3))
-        np.subtract(self._v, turned, out=rig[:, :2])
+        np.subtract(self._v[:, 0], c * px - s * py, out=rig[:, 0])
+        np.subtract(self._v[:, 1], s * px + c * py, out=rig[:, 1])
         rig[:, 2] = wrap_angle(angle)
         return rig
 
@@ -399,16 +396,19 @@ class SessionEngine:
         dtheta = wrap_angle(new_hp - self._hp)
         vdist, vturn = virtual_motion(red, phys_dist, dtheta, dt)
 
-        # Physical displacement seen through the rig, scaled to virtual metres:
-        # (c dx - s dy, c dy + s dx) * scale, both columns at once.
+        # Physical displacement seen through the rig, scaled to virtual metres.
+        # (Column by column: (B, 2) operations broadcasting a (B, 1) factor
+        # run one tiny loop per row.)
         angle = self._hv - self._hp
         c, s = np.cos(angle), np.sin(angle)
         scale = np.divide(vdist, phys_dist, out=np.zeros(b), where=phys_dist > 0.0)
-        vd = dp * c[:, None]
-        swapped = dp[:, ::-1] * s[:, None]
-        np.negative(swapped[:, 0], out=swapped[:, 0])
-        vd += swapped
-        vd *= scale[:, None]
+        dx, dy = dp[:, 0], dp[:, 1]
+        vdx = c * dx
+        vdx -= s * dy
+        vdx *= scale
+        vdy = s * dx
+        vdy += c * dy
+        vdy *= scale
 
         resetting = self._resetting
         any_resetting = bool(np.count_nonzero(resetting))
@@ -427,7 +427,8 @@ class SessionEngine:
             turn = dtheta[rows]
             self._reset_turned[rows] += turn * self._reset_dir[rows]
             vturn[rows] = turn * ratio
-            vd[rows] = 0.0
+            vdx[rows] = 0.0
+            vdy[rows] = 0.0
             vdist[rows] = 0.0
             translation = translation.copy()
             translation[rows] = 1.0
@@ -443,7 +444,10 @@ class SessionEngine:
         self.controller.commit(plan.obs, red, turned)
         self._p = new_p
         self._hp = wrap_angle(new_hp)
-        self._v = self._v + vd
+        v = np.empty((b, 2))
+        np.add(self._v[:, 0], vdx, out=v[:, 0])
+        np.add(self._v[:, 1], vdy, out=v[:, 1])
+        self._v = v
         self._hv = wrap_angle(self._hv + vturn)
         if active is None:
             self._first = np.zeros(b, dtype=bool)
@@ -475,10 +479,13 @@ class SessionEngine:
         if active is not None:
             trigger &= active
         if np.count_nonzero(trigger):
-            trigger &= self._approaching(prox, self._clearance)
-            if np.count_nonzero(trigger):
+            rows = trigger.nonzero()[0]
+            rows = rows[self._approaching(prox, self._clearance, rows)]
+            if rows.size:
+                trigger = np.zeros(b, dtype=bool)
+                trigger[rows] = True
                 self._start_reset(trigger, prox)
-                event[trigger] = _STARTED
+                event[rows] = _STARTED
 
         self._plan = None
         in_reset = event != _NONE
@@ -589,22 +596,30 @@ class SessionEngine:
             e._plan = None
 
     # ------------------------------------------------------------- internals
-    def _approaching(self, prox: EdgeProximity, nearest: FloatArray | None = None) -> BoolArray:
+    def _approaching(
+        self, prox: EdgeProximity, nearest: FloatArray | None = None, rows: IntArray | None = None
+    ) -> BoolArray:
         """Within the trigger distance and heading into the nearest edge.
 
         "Into" means against the edge line's normal by more than rounding
         (walking exactly parallel to a wall must not trigger on a 1e-16
         cosine). At a convex corner, where two edges tie, the heading must go
         into both lines: a user passing a corner tangentially is not about to
-        collide with it.
+        collide with it. Only for ``rows`` (indices) if given, else for every row.
         """
         if nearest is None:
             nearest = prox.nearest
-        tied = prox.distance <= nearest[:, None] + _TIE_DISTANCE
+        if rows is None:
+            rows = np.arange(self.batch)
+        near = nearest[rows]
+        # Edge-major (E, n): proximity arrays are stored that way.
+        distance = prox.distance.T[:, rows]
+        facing = prox.facing(self._hp[rows], rows).T
+        tied = distance <= near + _TIE_DISTANCE
         # Toward every tied edge: no tied edge that the heading does not go into.
-        tied &= prox.facing(self._hp) >= -_TOWARD_EPSILON
-        toward = ~tied.any(axis=1)
-        toward &= nearest < self.params.trigger_distance
+        tied &= facing >= -_TOWARD_EPSILON
+        toward = ~tied.any(axis=0)
+        toward &= near < self.params.trigger_distance
         return toward
 
     def _start_reset(self, rows: BoolArray, prox: EdgeProximity) -> None:
