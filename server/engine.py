@@ -23,9 +23,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -510,11 +509,11 @@ class SessionEngine:
             reset_progress=reset_progress,
         )
 
-    # ------------------------------------------------------ several engines
+    # ------------------------------------------------------ rows of a bank
     def key(self) -> tuple[object, ...]:
-        """Equal for engines that :meth:`step_together` may step as one batch:
-        the same layout, controller (class and parameters), resetter and
-        engine parameters. Fixed for the engine's life, so computed once."""
+        """Equal for engines whose users may share one engine's rows: the same
+        layout, controller (class and parameters), resetter and engine
+        parameters. Fixed for the engine's life, so computed once."""
         if self._key is None:
             self._key = (
                 self.layout.digest,
@@ -525,75 +524,103 @@ class SessionEngine:
         return self._key
 
     @classmethod
-    def step_together(
-        cls,
-        engines: Sequence[SessionEngine],
-        phys_pos: FloatArray,
-        phys_heading: FloatArray,
-        *,
-        dt: FloatArray,
-    ) -> Frame:
-        """Step several engines with equal :meth:`key` as one batch.
+    def concatenated(cls, engines: Sequence[SessionEngine]) -> SessionEngine:
+        """One engine holding the users of ``engines`` (equal :meth:`key`), in order.
 
-        Rows of the arguments and of the returned frame are the engines' users
-        in order. Each engine ends in exactly the state its own :meth:`step`
-        would leave (users never interact), at the cost of one batched step:
-        the server steps every headset on a layout and controller at once,
-        because a step's cost is mostly per call, not per user.
+        Each row starts in exactly the state it had in its own engine. Used
+        to grow a bank of rows (:class:`server.bank.EngineBank`).
         """
-        if len(engines) == 1:
-            return engines[0].step(phys_pos, phys_heading, dt=dt)
         key = engines[0].key()
         if any(e.key() is not key and e.key() != key for e in engines[1:]):
             raise EngineError(
-                "engines stepped together must share layout, controller, parameters and resetter"
+                "engines concatenated must share layout, controller, parameters and resetter"
             )
-        merged = cls._merged(engines)
-        frame = merged.step(phys_pos, phys_heading, dt=dt)
-        merged._split_into(engines)
-        return frame
-
-    @classmethod
-    def _merged(cls, engines: Sequence[SessionEngine]) -> SessionEngine:
-        first = engines[0]
-        merged = cls.__new__(cls)
-        merged.batch = sum(e.batch for e in engines)
-        merged.layout, merged.params, merged.resetter = first.layout, first.params, first.resetter
-        merged._key = first._key
-        merged._rays = first._rays  # per layout, not per user
-        merged.controller = first.controller.merged([e.controller for e in engines])
+        if any(e._plan is not None for e in engines):
+            # Planning twice is not idempotent for every controller, and no
+            # caller needs it: refuse rather than drop a cached plan.
+            raise EngineError("an engine with a cached plan cannot be concatenated")
+        rays = [e._last_rays for e in engines]
+        merged = engines[0]._sharing(
+            sum(e.batch for e in engines),
+            engines[0].controller.merged([e.controller for e in engines]),
+        )
         for name in _ROW_STATE:
             setattr(merged, name, np.concatenate([getattr(e, name) for e in engines]))
-        rays = [e._last_rays for e in engines]
-        merged._last_rays = None
         if all(r is not None for r in rays):
             merged._last_rays = (
                 np.concatenate([r[0] for r in rays if r is not None]),
                 np.concatenate([r[1] for r in rays if r is not None]),
             )
-        merged._plan = None
-        if any(e._plan is not None for e in engines):
-            # Rare (someone read plan() between steps): keep every cached plan,
-            # since planning twice is not idempotent for every controller.
-            merged._plan = _merged_plan([e.plan() for e in engines])
         return merged
 
-    def _split_into(self, engines: Sequence[SessionEngine]) -> None:
-        """Hand each engine its rows of this merged state (as views)."""
-        self.controller.split_into([e.controller for e in engines])
-        bounds = []
-        start = 0
-        for e in engines:
-            bounds.append((start, start + e.batch))
-            start += e.batch
+    def take_rows(self, rows: IntArray) -> SessionEngine:
+        """An engine of copies of ``rows``' state (indices), to step or read them alone.
+
+        Stepping it and handing it back with :meth:`put_rows` leaves those
+        rows exactly as stepping them in an engine of their own would (users
+        never interact); the rest are untouched.
+        """
+        if self._plan is not None:
+            raise EngineError("rows cannot be taken from an engine with a cached plan")
+        sub = self._sharing(len(rows), self.controller.take_rows(rows))
         for name in _ROW_STATE:
-            state = getattr(self, name)
-            for e, (lo, hi) in zip(engines, bounds, strict=True):
-                setattr(e, name, state[lo:hi])
+            setattr(sub, name, getattr(self, name)[rows])
         rays = self._last_rays
-        for e, (lo, hi) in zip(engines, bounds, strict=True):
-            e._last_rays = None if rays is None else (rays[0][lo:hi], rays[1][lo:hi])
-            e._plan = None
+        if rays is not None:
+            sub._last_rays = (rays[0][rows], rays[1][rows])
+        return sub
+
+    def put_rows(self, rows: IntArray, sub: SessionEngine) -> None:
+        """Write ``sub``'s state (from :meth:`take_rows`) back into ``rows``."""
+        if sub._plan is not None:
+            raise EngineError("rows with a cached plan cannot be put back")
+        for name in _ROW_STATE:
+            getattr(self, name)[rows] = getattr(sub, name)
+        self.controller.put_rows(rows, sub.controller)
+        if sub._last_rays is not None:
+            if self._last_rays is None:
+                # Rows never observed are not resetting, so the next step
+                # casts their rays again: any value stands in for them.
+                self._last_rays = (
+                    np.zeros((self.batch, sub._last_rays[0].shape[1])),
+                    np.zeros((self.batch, sub._last_rays[1].shape[1])),
+                )
+            self._last_rays[0][rows] = sub._last_rays[0]
+            self._last_rays[1][rows] = sub._last_rays[1]
+
+    def step_rows(
+        self,
+        rows: IntArray,
+        phys_pos: FloatArray,
+        phys_heading: FloatArray,
+        *,
+        dt: FloatArray,
+    ) -> Frame:
+        """:meth:`step` for ``rows`` (indices) only, the others left as they are.
+
+        Rows of the arguments and of the frame follow ``rows``. The server
+        keeps every headset on a layout and controller in one engine's rows
+        and steps those with a pose waiting at once, because a step costs
+        mostly per call, not per user; copying the rows out and back costs
+        a few numpy calls however many users there are.
+        """
+        sub = self.take_rows(rows)
+        frame = sub.step(phys_pos, phys_heading, dt=dt)
+        self.put_rows(rows, sub)
+        return frame
+
+    def _sharing(self, batch: int, controller: Controller) -> SessionEngine:
+        """A new engine of ``batch`` rows sharing everything but the row state,
+        which the caller sets."""
+        engine = self.__class__.__new__(self.__class__)
+        engine.batch = batch
+        engine.layout, engine.params, engine.resetter = self.layout, self.params, self.resetter
+        engine.controller = controller
+        engine._key = self._key
+        engine._rays = self._rays  # per layout, not per user
+        engine._last_rays = None
+        engine._plan = None
+        return engine
 
     # ------------------------------------------------------------- internals
     def _approaching(
@@ -644,17 +671,3 @@ class SessionEngine:
         self._reset_target[idx] = wrap_angle(target)
         self._reset_heading[idx] = virt_heading
         self._resetting = self._resetting | rows
-
-
-def _merged_plan(plans: Sequence[Plan]) -> Plan:
-    """Plans of several engines (same controller) as one, rows in order."""
-    obs, red = plans[0].obs, plans[0].redirection
-    merged_obs = Observation(
-        **{f.name: np.concatenate([getattr(p.obs, f.name) for p in plans]) for f in fields(obs)}
-    )
-    arrays: dict[str, Any] = {
-        f.name: np.concatenate([getattr(p.redirection, f.name) for p in plans])
-        for f in fields(red)
-        if isinstance(getattr(red, f.name), np.ndarray)
-    }
-    return Plan(obs=merged_obs, redirection=replace(red, **arrays))

@@ -207,6 +207,7 @@ class HeadsetConnection:
                 stored.layout,
                 reset_tolerance=settings.reset_tolerance,
                 sink=self._services.recorder.append,
+                bank=self._services.bank,
             )
         except SessionError as exc:
             await self._fatal(exc.error)

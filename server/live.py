@@ -1,10 +1,11 @@
 """One headset's live session, without a transport.
 
-:class:`LiveSession` wraps a :class:`~server.engine.SessionEngine` (batch of
-one) and speaks protocol messages: poses in, frames out, protocol errors as
-:class:`SessionError`. It knows nothing about WebSockets, FastAPI or the
-database, so the WebSocket endpoint, the replay client and the tests drive
-the very same code; a recording replayed through it reproduces every frame.
+:class:`LiveSession` keeps one user's engine state (a row of a shared
+engine, see :mod:`server.bank`) and speaks protocol messages: poses in,
+frames out, protocol errors as :class:`SessionError`. It knows nothing
+about WebSockets, FastAPI or the database, so the WebSocket endpoint, the
+replay client and the tests drive the very same code; a recording replayed
+through it reproduces every frame.
 
 Lifecycle::
 
@@ -48,6 +49,7 @@ from protocol.messages import (
     WelcomeMessage,
 )
 
+from .bank import BankRow, EngineBank, Shelf
 from .controllers import controller_params, create_controller
 from .convert import (
     WireFrame,
@@ -179,6 +181,7 @@ class LiveSession:
         session_id: str | None = None,
         reset_tolerance: float = DEFAULT_RESET_TOLERANCE,
         sink: Callable[[FrameRecord], None] | None = None,
+        bank: EngineBank | None = None,
     ) -> None:
         overrides = dict(params or {})
         effective = controller_params(controller, overrides).as_dict()
@@ -199,7 +202,10 @@ class LiveSession:
         self.virtual_start = virtual_start
         self._engine_params = EngineParams(reset_tolerance=reset_tolerance)
         self._sink = sink
-        self._engine: SessionEngine | None = None
+        self._bank = EngineBank() if bank is None else bank
+        #: This session's row of engine state, from the first pose to close().
+        self._row: BankRow | None = None
+        self._closed = False
         #: Physical position of the last pose stepped (the engine's), as floats.
         self._last_phys: tuple[float, float] | None = None
         self._last_accepted: int | None = None
@@ -219,6 +225,7 @@ class LiveSession:
         session_id: str | None = None,
         reset_tolerance: float = DEFAULT_RESET_TOLERANCE,
         sink: Callable[[FrameRecord], None] | None = None,
+        bank: EngineBank | None = None,
     ) -> LiveSession:
         """A new session for ``hello`` on ``layout`` (the caller resolved ``hello.layout``).
 
@@ -247,6 +254,7 @@ class LiveSession:
                 session_id=session_id,
                 reset_tolerance=reset_tolerance,
                 sink=sink,
+                bank=bank,
             )
         except ControllerError as exc:
             code = (
@@ -295,6 +303,18 @@ class LiveSession:
             )
         self._last_accepted = pose.seq
 
+    def close(self) -> None:
+        """Give the engine row back to the bank; the session steps no more poses.
+
+        Idempotent. (The row is freed anyway once the session is garbage
+        collected; a server closes sessions as they end, so rows are reused
+        at once.)
+        """
+        self._closed = True
+        if self._row is not None:
+            self._row.release()
+            self._row = None
+
     def advance(self, arrivals: Sequence[Arrival]) -> FrameMessage:
         """Step through every accepted pose in order; the frame for the newest.
 
@@ -321,19 +341,28 @@ class LiveSession:
         re-anchors the engine (the first one, a tracking discontinuity), the
         builder of its frame given ``server_ms``.
         """
+        if self._closed:
+            raise ArcRdwError(f"session {self.session_id} is closed; it steps no more poses")
         phys = pose_from_unity(pose.x, pose.z, pose.yaw)
         dt = max(pose.t - self._last_t, MIN_DT)
         self._last_t = pose.t
         self.steps += 1
         last, self._last_phys = self._last_phys, (phys.x, phys.y)
-        engine = self._engine
-        if engine is None or last is None:
-            pos, heading = np.array([[phys.x, phys.y]]), np.array([phys.heading])
-            engine = self._engine = self._create_engine(pos, heading)
-            return self._initial(engine, pose.seq)
+        row = self._row
+        if row is None or last is None:
+            engine = self._create_engine(np.array([[phys.x, phys.y]]), np.array([phys.heading]))
+            initial = self._initial(engine, pose.seq)
+            if row is None:
+                self._row = self._bank.admit(engine)
+            else:
+                row.shelf.replace(row.index, engine)
+            return initial
         jump = math.dist(last, self._last_phys)
         if jump > DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt:
+            engine = row.shelf.view(row.index)
             self._restart(engine, np.array([[phys.x, phys.y]]), np.array([phys.heading]))
+            initial = self._initial(engine, pose.seq)
+            row.shelf.replace(row.index, engine)
             self._notices.append(
                 ErrorMessage(
                     code=ErrorCode.TRACKING_DISCONTINUITY,
@@ -344,8 +373,8 @@ class LiveSession:
                     fatal=False,
                 )
             )
-            return self._initial(engine, pose.seq)
-        return _Step(engine, phys.x, phys.y, phys.heading, dt)
+            return initial
+        return _Step(row, phys.x, phys.y, phys.heading, dt)
 
     def _create_engine(self, pos: np.ndarray, heading: np.ndarray) -> SessionEngine:
         v = self._virtual_start
@@ -391,7 +420,7 @@ class LiveSession:
 class _Step:
     """One engine step a pose asks for: the new physical pose and its dt."""
 
-    engine: SessionEngine
+    row: BankRow
     x: float
     y: float
     heading: float
@@ -403,8 +432,9 @@ def advance_sessions(
 ) -> list[WireFrame]:
     """:meth:`LiveSession.advance` for several sessions at once, one frame each.
 
-    Sessions whose engines share a layout and controller are stepped as one
-    batch (:meth:`SessionEngine.step_together`): a step costs mostly per call,
+    Sessions whose rows share a shelf of one :class:`~server.bank.EngineBank`
+    (same layout and controller) are stepped as one batch
+    (:meth:`~server.bank.Shelf.step`): a step costs mostly per call,
     so a server with many headsets steps them all for little more than the
     price of one. Each session's frames and recording are exactly those of
     advancing it alone. Frames come as :class:`~server.convert.WireFrame`
@@ -416,7 +446,7 @@ def advance_sessions(
     replies: list[WireFrame | None] = [None] * len(work)
     records: list[tuple[int, Arrival, bool, WireFrame]] = []
     for depth in range(max(len(arrivals) for _, arrivals in work)):
-        groups: dict[tuple[object, ...], list[tuple[int, Arrival, bool, _Step]]] = {}
+        groups: dict[Shelf, list[tuple[int, Arrival, bool, _Step]]] = {}
         for index, (session, arrivals) in enumerate(work):
             if depth >= len(arrivals):
                 continue
@@ -424,17 +454,17 @@ def advance_sessions(
             replied = depth == len(arrivals) - 1
             step = session._prepare(arrival.pose)
             if isinstance(step, _Step):
-                groups.setdefault(step.engine.key(), []).append((index, arrival, replied, step))
+                groups.setdefault(step.row.shelf, []).append((index, arrival, replied, step))
                 continue
             wire = step(_elapsed_ms(start))
             if replied:
                 replies[index] = wire
             if session._sink is not None:
                 records.append((index, arrival, replied, wire))
-        for members in groups.values():
+        for shelf, members in groups.items():
             steps = [m[3] for m in members]
-            frame = SessionEngine.step_together(
-                [s.engine for s in steps],
+            frame = shelf.step(
+                np.array([s.row.index for s in steps]),
                 np.array([(s.x, s.y) for s in steps]),
                 np.array([s.heading for s in steps]),
                 dt=np.array([s.dt for s in steps]),

@@ -18,6 +18,7 @@ from datetime import UTC, datetime
 from protocol.messages import CloseCode
 
 from .auth import TokenCheck, load_tokens
+from .bank import EngineBank
 from .catalog import LayoutCatalog
 from .registry import ActiveSession, SessionRegistry
 from .settings import Settings
@@ -32,7 +33,7 @@ logger = logging.getLogger(__name__)
 @dataclass(eq=False)
 class Services:
     """The database, the layout catalog, the sessions held, the frame recorder, the
-    tokens, the stepper."""
+    tokens, the stepper and the sessions' engine rows."""
 
     settings: Settings
     store: Store
@@ -42,6 +43,9 @@ class Services:
     tokens: TokenCheck
     #: Steps every headset with waiting poses in batches.
     stepper: SessionStepper = field(default_factory=SessionStepper)
+    #: Every live session's engine state, a row per session, so the stepper
+    #: steps a batch without gathering per-session engines.
+    bank: EngineBank = field(default_factory=EngineBank)
     _expiries: set[asyncio.Task[None]] = field(default_factory=set, init=False, repr=False)
 
     @classmethod
@@ -92,6 +96,7 @@ class Services:
             logger.exception("cannot complete the record of session %s", session.session_id)
         finally:
             self.registry.remove(session.session_id)
+            session.close()  # its engine row goes to the next session
         logger.info(
             "session %s ended (%s) after %d poses", session.session_id, reason, session.steps
         )

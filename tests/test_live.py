@@ -18,6 +18,7 @@ from protocol.messages import (
 )
 from server.convert import heading_from_yaw
 from server.layouts import builtin_layout
+from server.bank import EngineBank
 from server.live import (
     Arrival,
     LiveSession,
@@ -262,12 +263,16 @@ def test_advancing_sessions_together_gives_each_its_own_frames_and_records() -> 
     alone_records: list[list[FrameRecord]] = [[] for _ in setups]
     together_records: list[list[FrameRecord]] = [[] for _ in setups]
 
-    def make(records: list[FrameRecord], i: int) -> LiveSession:
-        layout, controller = setups[i]
-        return LiveSession(builtin_layout(layout), controller=controller, sink=records.append)
+    bank = EngineBank()  # the server's: one for every session
 
-    alone = [make(alone_records[i], i) for i in range(len(setups))]
-    together = [make(together_records[i], i) for i in range(len(setups))]
+    def make(records: list[FrameRecord], i: int, bank: EngineBank | None) -> LiveSession:
+        layout, controller = setups[i]
+        return LiveSession(
+            builtin_layout(layout), controller=controller, sink=records.append, bank=bank
+        )
+
+    alone = [make(alone_records[i], i, None) for i in range(len(setups))]
+    together = [make(together_records[i], i, bank) for i in range(len(setups))]
     cursor = [0] * len(setups)
     burst = [1, 3, 2, 1, 5]
     while any(c < 600 for c in cursor):
@@ -293,3 +298,8 @@ def test_advancing_sessions_together_gives_each_its_own_frames_and_records() -> 
             assert (a.seq, a.replied, a.pose()) == (b.seq, b.replied, b.pose())
     assert together[1].take_notices()[0].code == ErrorCode.TRACKING_DISCONTINUITY
     assert any(r.reset_state == "started" for records in together_records for r in records)
+    # The three paper-a ARC sessions were rows of one engine, the others apart.
+    assert bank.rows_in_use == 5 and bank.shelves == 3
+    for session in together:
+        session.close()
+    assert bank.rows_in_use == 0

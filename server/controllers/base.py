@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..geometry import BoolArray, FloatArray
+from ..geometry import BoolArray, FloatArray, IntArray
 from ..layouts import Layout
 
 __all__ = ["Controller", "ControllerParams", "Observation", "Redirection"]
@@ -105,7 +105,7 @@ class Controller(ABC):
     #: Name of the resetter this controller uses by default.
     default_resetter: ClassVar[str]
     #: Attributes holding per-user state (arrays whose first axis is the
-    #: user): what :meth:`merged` concatenates and :meth:`split_into` hands back.
+    #: user): what :meth:`merged` concatenates and :meth:`take_rows` copies.
     row_state: ClassVar[tuple[str, ...]] = ()
     params: ControllerParams
 
@@ -136,8 +136,7 @@ class Controller(ABC):
     def merged(self, controllers: Sequence[Controller]) -> Controller:
         """One controller for the users of all ``controllers`` (equal :meth:`key`), in order.
 
-        The copy shares everything but the per-user state, which is
-        concatenated; :meth:`split_into` gives each its rows back after a step.
+        The copy shares everything but the per-user state, which is concatenated.
         """
         merged = copy.copy(self)
         merged.batch = sum(c.batch for c in controllers)
@@ -145,14 +144,18 @@ class Controller(ABC):
             setattr(merged, name, np.concatenate([getattr(c, name) for c in controllers]))
         return merged
 
-    def split_into(self, controllers: Sequence[Controller]) -> None:
-        """Hand each of ``controllers`` its rows of this merged state (as views)."""
+    def take_rows(self, rows: IntArray) -> Controller:
+        """A controller for ``rows`` (indices) only, with copies of their state."""
+        sub = copy.copy(self)
+        sub.batch = len(rows)
         for name in self.row_state:
-            state = getattr(self, name)
-            start = 0
-            for c in controllers:
-                setattr(c, name, state[start : start + c.batch])
-                start += c.batch
+            setattr(sub, name, getattr(self, name)[rows])
+        return sub
+
+    def put_rows(self, rows: IntArray, sub: Controller) -> None:
+        """Write ``sub``'s state (from :meth:`take_rows`) back into ``rows``."""
+        for name in self.row_state:
+            getattr(self, name)[rows] = getattr(sub, name)
 
     def describe(self) -> dict[str, Any]:
         """Name and effective parameters, as reported to clients."""
