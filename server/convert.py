@@ -26,6 +26,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import orjson
 
 from protocol.layout import MAX_ABS_COORDINATE
 from protocol.messages import (
@@ -217,26 +218,37 @@ class WireFrame(NamedTuple):
         )
 
     def to_json(self) -> str:
-        """The message's wire text (compact, every key present, nulls included)."""
+        """The message's wire text (compact, every key present, nulls included).
+
+        orjson writes the floats: Python's own repr costs about 0.35 µs a
+        float, most of a frame's encoding, and a server encodes a frame per
+        headset 90 times a second. Both write the shortest text that reads
+        back as the same double (orjson spells exponents ``1e-7``, not
+        ``1e-07``).
+        """
         if not self._plainly_valid():
             return encode_message(self.message())  # raises for what is not allowed
-        if self.reset_state == "none":
-            reset = '{"state":"none","target_yaw":null,"direction":null,"progress":null}'
-        else:
-            reset = (
-                f'{{"state":"{self.reset_state}","target_yaw":{self.reset_target_yaw!r},'
-                f'"direction":{_json_str(self.reset_direction)},'
-                f'"progress":{self.reset_progress!r}}}'
-            )
-        return (
-            f'{{"type":"frame","seq":{self.seq},'
-            f'"rig":{{"x":{self.rig_x!r},"z":{self.rig_z!r},"yaw":{self.rig_yaw!r}}},'
-            f'"virtual":{{"x":{self.virtual_x!r},"z":{self.virtual_z!r},'
-            f'"yaw":{self.virtual_yaw!r}}},'
-            f'"gains":{{"translation":{self.translation!r},"rotation":{self.rotation!r},'
-            f'"curvature":{self.curvature!r}}},'
-            f'"alignment":{self.alignment!r},"reset":{reset},"server_ms":{self.server_ms!r}}}'
-        )
+        return orjson.dumps(
+            {
+                "type": "frame",
+                "seq": self.seq,
+                "rig": {"x": self.rig_x, "z": self.rig_z, "yaw": self.rig_yaw},
+                "virtual": {"x": self.virtual_x, "z": self.virtual_z, "yaw": self.virtual_yaw},
+                "gains": {
+                    "translation": self.translation,
+                    "rotation": self.rotation,
+                    "curvature": self.curvature,
+                },
+                "alignment": self.alignment,
+                "reset": {
+                    "state": self.reset_state,
+                    "target_yaw": self.reset_target_yaw,
+                    "direction": self.reset_direction,
+                    "progress": self.reset_progress,
+                },
+                "server_ms": self.server_ms,
+            }
+        ).decode()
 
     def _plainly_valid(self) -> bool:
         """What validation would check, for the values this module produces."""
@@ -259,10 +271,6 @@ class WireFrame(NamedTuple):
             and 0 <= self.seq <= MAX_SEQ
             and (self.reset_state == "none" or self.reset_target_yaw is not None)
         )
-
-
-def _json_str(value: str | None) -> str:
-    return "null" if value is None else f'"{value}"'
 
 
 #: The reset fields of a frame without a reset.
