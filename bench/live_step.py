@@ -1,0 +1,130 @@
+"""CPU per pose of the server's session work, without the network.
+
+What the WebSocket endpoint does for every pose besides reading and writing
+the socket: parse the pose's JSON (``parse_client_message``), admit it
+(``LiveSession.accept``), step it in a batch with every other session that
+has a pose waiting (``advance_sessions``, as ``server.stepper`` batches them)
+building the row the recorder buffers (a ``FrameRecord``, not written), and
+write the frame's JSON (``WireFrame.to_json``).
+
+``--headsets`` sessions on paper-c run ARC, each fed a simulated walk at
+90 Hz; the stepper's ``step_interval_ms`` is simulated by stepping, every
+interval, the sessions whose next pose has arrived by then (so a batch holds
+about ``headsets * 90 * interval`` sessions, one pose each). Prints the
+median over ``--runs`` of CPU microseconds per pose for each part and in
+total, per interval. The load benchmark (``server_load.py``) measures the same
+work with the transport around it; this one shows where the server's own time
+goes, reproducibly, on a busy machine.
+
+Run: ``python bench/live_step.py [--headsets 50,100] [--interval-ms 2,5] [--seconds 4]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from protocol.messages import PoseMessage, encode_message, parse_client_message
+from server.bank import EngineBank
+from server.layouts import builtin_layout
+from server.live import Arrival, LiveSession, advance_sessions
+from server.records import FrameRecord
+from server.replay import path_poses
+from server.sim.paths import WalkerParams, make_paths
+
+RATE_HZ = 90.0
+WALKS = 8
+
+
+def pose_texts(seconds: float) -> list[list[str]]:
+    """Encoded poses of :data:`WALKS` simulated ARC walks on paper-c at 90 Hz."""
+    layout = builtin_layout("paper-c")
+    walker = WalkerParams(dt=1 / RATE_HZ)
+    frames = int(seconds * RATE_HZ)
+    specs = make_paths(layout, seed=3, indices=range(WALKS), n_waypoints=60, params=walker)
+    return [
+        [encode_message(p) for p in path_poses(layout, "arc", spec, walker=walker)[:frames]]
+        for spec in specs
+    ]
+
+
+def run(walks: list[list[str]], headsets: int, interval_s: float) -> dict[str, float]:
+    """CPU seconds per part for every pose of ``headsets`` sessions, and the pose count."""
+    layout = builtin_layout("paper-c")
+    records: list[FrameRecord] = []
+    bank = EngineBank()  # the server's: every session's engine row
+    sessions = [LiveSession(layout, sink=records.append, bank=bank) for _ in range(headsets)]
+    texts = [walks[i % WALKS] for i in range(headsets)]
+    n = min(len(t) for t in texts)
+    # Headset i sends pose k at (k + i / headsets) / 90 s, as the load benchmark staggers them.
+    send_at = (np.arange(n)[None, :] + np.arange(headsets)[:, None] / headsets) / RATE_HZ
+    parts = {"parse+accept": 0.0, "step": 0.0, "to_json": 0.0}
+    clock: Callable[[], float] = time.process_time
+    next_pose = [0] * headsets
+    t = 0.0
+    poses = 0
+    while min(next_pose) < n:
+        t += interval_s
+        t0 = clock()
+        work = []
+        for i, session in enumerate(sessions):
+            arrivals = []
+            k = next_pose[i]
+            while k < n and send_at[i, k] <= t:
+                message = parse_client_message(texts[i][k])
+                assert isinstance(message, PoseMessage)
+                session.accept(message)
+                arrivals.append(Arrival(message, 0.0))
+                k += 1
+            next_pose[i] = k
+            if arrivals:
+                work.append((session, arrivals))
+                poses += len(arrivals)
+        t1 = clock()
+        if not work:
+            continue
+        frames = advance_sessions(work)
+        t2 = clock()
+        for frame in frames:
+            frame.to_json()
+        t3 = clock()
+        parts["parse+accept"] += t1 - t0
+        parts["step"] += t2 - t1
+        parts["to_json"] += t3 - t2
+        records.clear()
+    parts["poses"] = poses
+    return parts
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--headsets", default="50,100", help="comma-separated counts")
+    parser.add_argument("--interval-ms", default="2,5", help="comma-separated step intervals")
+    parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per run")
+    parser.add_argument("--runs", type=int, default=3)
+    args = parser.parse_args()
+    walks = pose_texts(args.seconds)
+    print(f"paper-c, ARC, {args.seconds:g} s at {RATE_HZ:g} Hz per headset, median of {args.runs}")
+    print(
+        f"{'headsets':>8} {'interval':>8} {'batch':>6} {'parse+accept':>13} {'step':>8} "
+        f"{'to_json':>8} {'total us/pose':>14}"
+    )
+    for headsets in (int(h) for h in args.headsets.split(",")):
+        for ms in (float(m) for m in args.interval_ms.split(",")):
+            results = [run(walks, headsets, ms / 1e3) for _ in range(args.runs)]
+            us = {
+                key: float(np.median([r[key] / r["poses"] for r in results])) * 1e6
+                for key in ("parse+accept", "step", "to_json")
+            }
+            batch = headsets * RATE_HZ * ms / 1e3
+            print(
+                f"{headsets:>8} {ms:>6g}ms {batch:>6.1f} {us['parse+accept']:>13.1f} "
+                f"{us['step']:>8.1f} {us['to_json']:>8.1f} {sum(us.values()):>14.1f}"
+            )
+
+
+if __name__ == "__main__":
+    main()
