@@ -105,8 +105,6 @@ def echo_app() -> FastAPI:
     prefix, suffix = frame_template()
     app = FastAPI()
 
-    # FastAPI reads the handler's annotations to inject the WebSocket, which is
-    # why FastAPI and WebSocket are imported at module level.
     @app.get("/healthz")
     async def healthz() -> dict[str, str]:
         return {"status": "ok"}

@@ -19,6 +19,8 @@ server for CPU; the server's own CPU time comes from ``/proc/<pid>/stat``.
 Prints per run: poses sent and frames received per second, round trip
 p50/p99/max (from sending the pose a frame answers), server CPU microseconds
 per pose sent and per frame served (they part when the server coalesces),
+the load generator's CPU in cores (its processes' CPU seconds per second of
+sending: what it leaves the server on a small machine),
 frames lost: poses whose seq no frame reached (with coalescing a frame for
 seq s answers every pose up to s), which must be 0, and headsets that failed.
 
@@ -48,6 +50,8 @@ from server.runner import DEFAULT_WS
 from server.sim.paths import WalkerParams, make_paths
 
 RATE_HZ = 90.0
+#: How every frame the server sends begins (then the seq).
+FRAME_PREFIX = '{"type":"frame","seq":'
 #: Distinct simulated walks; headset i plays walk i modulo this.
 WALKS = 8
 #: Longest wait for the last frames after the last pose (s): an overloaded
@@ -100,14 +104,17 @@ async def headset(
             async def receive() -> None:
                 nonlocal newest
                 async for text in ws:
-                    message = json.loads(text)
-                    if message["type"] == "frame":
-                        seq = message["seq"]
+                    # A frame starts with its type and seq (the server writes
+                    # its keys in a fixed order); anything else is parsed whole.
+                    if text.startswith(FRAME_PREFIX):
+                        seq = int(text[len(FRAME_PREFIX) : text.index(",", len(FRAME_PREFIX))])
                         result.frames += 1
                         result.round_trips.append(time.perf_counter() - sent_at[seq])
                         newest = max(newest, seq)
                         if newest == len(poses) - 1:
                             return
+                    elif json.loads(text)["type"] == "frame":
+                        raise RuntimeError(f"a frame without the expected prefix: {text[:80]}")
 
             receiver = asyncio.create_task(receive())
             for k, pose in enumerate(poses):
@@ -129,8 +136,8 @@ async def headset(
 
 def run_share(
     url: str, walks_: list[list[str]], indices: list[int], total: int, start: float
-) -> list[HeadsetResult]:
-    """One load-generator process: the headsets ``indices`` of ``total``."""
+) -> tuple[list[HeadsetResult], float]:
+    """One load-generator process: the headsets ``indices`` of ``total``, and its CPU seconds."""
     if importlib.util.find_spec("uvloop"):
         import uvloop
 
@@ -153,7 +160,9 @@ def run_share(
             )
         )
 
-    return asyncio.run(main())
+    cpu = time.process_time()
+    results = asyncio.run(main())
+    return results, time.process_time() - cpu
 
 
 @dataclass
@@ -163,6 +172,8 @@ class Run:
     seconds: float
     results: list[HeadsetResult]
     cpu_s: float
+    #: CPU seconds of the load generator's processes, for the same run.
+    load_cpu_s: float
 
     @property
     def frames(self) -> int:
@@ -194,6 +205,7 @@ class Run:
             f"{self.target:<12} {self.headsets:>8} {self.poses / self.seconds:>9.0f} "
             f"{self.frames / self.seconds:>9.0f} {p50:>8.2f} {p99:>8.2f} {worst:>8.1f} "
             f"{self.cpu_us_per_pose():>10.0f} {self.cpu_us_per_frame():>10.0f} "
+            f"{self.load_cpu_s / self.seconds:>8.2f} "
             f"{sum(r.lost for r in self.results):>6} {errors:>6}"
         )
 
@@ -215,12 +227,12 @@ def load(
             run_share, [(server.url, walks_, share, headsets, start) for share in shares]
         )
     cpu = cpu_seconds(server.pid) - before
-    results = [r for part in parts for r in part]
+    results = [r for part, _ in parts for r in part]
     for r in results:
         if r.error:
             print(f"  headset error: {r.error}")
             break
-    return Run(label, headsets, seconds, results, cpu)
+    return Run(label, headsets, seconds, results, cpu, sum(c for _, c in parts))
 
 
 def main() -> None:
@@ -254,8 +266,8 @@ def main() -> None:
     )
     print(
         f"{'target':<12} {'headsets':>8} {'poses/s':>9} {'frames/s':>9} {'p50 ms':>8} "
-        f"{'p99 ms':>8} {'max ms':>8} {'CPU us/po':>10} {'CPU us/fr':>10} {'lost':>6} "
-        f"{'errors':>6}"
+        f"{'p99 ms':>8} {'max ms':>8} {'CPU us/po':>10} {'CPU us/fr':>10} {'gen cores':>8} "
+        f"{'lost':>6} {'errors':>6}"
     )
     for run in runs:
         print(run.row())
