@@ -30,8 +30,8 @@ import math
 import secrets
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -133,9 +133,12 @@ def check_hello(hello: HelloMessage) -> None:
         )
 
 
-@dataclass(frozen=True, slots=True)
-class Arrival:
-    """A pose and the server wall-clock time (Unix seconds) it was received."""
+class Arrival(NamedTuple):
+    """A pose and the server wall-clock time (Unix seconds) it was received.
+
+    (A NamedTuple: one is made per pose, and it builds in a third of a
+    frozen dataclass's time.)
+    """
 
     pose: PoseMessage
     received_at: float
@@ -416,8 +419,7 @@ class LiveSession:
         )
 
 
-@dataclass(frozen=True, slots=True)
-class _Step:
+class _Step(NamedTuple):
     """One engine step a pose asks for: the new physical pose and its dt."""
 
     row: BankRow
