@@ -13,10 +13,11 @@ without knowing about a database, and :mod:`server.storage` stores them
 without knowing about the engine.
 
 A record is a :class:`~typing.NamedTuple` because one is built for every
-pose a server steps: it *is* the positional row the database insert takes
-(its fields are the columns, in :data:`FRAME_RECORD_FIELDS` order), so
-recording a pose costs one tuple and no conversion. Like any tuple it is
-immutable and compares by value, also with a plain tuple of the same values.
+pose a server steps: recording a pose costs one tuple, and the storage packs
+a batch of them column by column (``zip(*records)``, see
+:mod:`server.storage.chunks`) without a conversion per record. Like any
+tuple it is immutable and compares by value, also with a plain tuple of the
+same values.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ __all__ = ["FRAME_RECORD_FIELDS", "FrameRecord"]
 class FrameRecord(NamedTuple):
     """One stepped pose and the frame computed for it, in wire units.
 
-    Built by :meth:`of` on the hot path, by keyword, or positionally from a
-    database row (``FrameRecord(*values)``).
+    Built by :meth:`of`, by keyword, or positionally (``FrameRecord(*values)``,
+    as the live session and the storage do).
 
     >>> r = FrameRecord("s", 7, 0.1, 1.7e9, 1.0, 2.0, 90.0, 0.0, 0.0, 0.0, 1.0, 2.0, 90.0,
     ...                 1.0, 1.0, 0.0, 0.0, "none", None, None, None, 0.2, True)
@@ -148,5 +149,5 @@ class FrameRecord(NamedTuple):
 
 _new_tuple = tuple.__new__
 
-#: Field names in order: the columns of the frames table and of the CSV export.
+#: Field names in order: the stored fields of a frame row and the columns of the CSV export.
 FRAME_RECORD_FIELDS: tuple[str, ...] = FrameRecord._fields

@@ -24,8 +24,8 @@ from test_storage import session_row
 from protocol.messages import FrameMessage, PoseMessage
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
 from server.settings import Settings
-from server.storage import FrameRecorder, FrameRow, Store
-from server.storage.store import _FrameInsert
+from server.storage import FrameRecorder, Store, chunks
+from server.storage.store import _ChunkInsert
 
 #: Floats that a careless conversion would change: repeating binary fractions,
 #: the extremes of a double, integral values (must stay float, not int).
@@ -122,8 +122,6 @@ def test_frame_record_api() -> None:
     assert list(row) == list(FRAME_RECORD_FIELDS)
     assert FrameRecord(**row) == record
     assert FrameRecord(*record) == record
-    # The columns of the table are the record's fields, in order.
-    assert [c.name for c in FrameRow.__table__.columns] == list(FRAME_RECORD_FIELDS)
     with pytest.raises(AttributeError):
         record.seq = 4  # type: ignore[misc]
 
@@ -225,6 +223,35 @@ def test_a_failed_batch_is_counted_and_the_next_one_written(
     assert "dropped a batch of 6 rows" in caplog.text
 
 
+def test_a_batch_the_database_refuses_is_dropped_and_the_next_one_written(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Rows written already (same session and first seq: the chunk's key) fail the batch."""
+    records = varied_records("s-again", 12, seed=11)
+
+    async def scenario(store: Store) -> None:
+        recorder = FrameRecorder(store, batch_size=4, flush_interval=60.0)
+        for record in records[:4]:
+            recorder.append(record)
+        await recorder.flush()
+        for record in [*records[:2], *varied_records("s-other", 2)]:  # s-again's run again
+            recorder.append(record)
+        await recorder.flush()
+        for record in records[4:]:
+            recorder.append(record)
+        await recorder.flush()
+        assert (recorder.written, recorder.dropped, recorder.pending) == (12, 4, 0)
+        assert [exact(r) for r in await stored(store, "s-again")] == [exact(r) for r in records]
+        assert await stored(store, "s-other") == []  # the whole batch, not just the duplicate
+
+    with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
+        with_store(tmp_path, scenario, "s-again", "s-other")
+    assert "dropped a batch of 4 rows" in caplog.text
+    assert "UNIQUE constraint failed: frame_chunks.session_id, frame_chunks.first_seq" in (
+        caplog.text
+    )
+
+
 class SlowStore(Store):
     """A Store whose frame writes wait for the test's go-ahead."""
 
@@ -313,25 +340,60 @@ def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> 
     with_store(tmp_path, scenario, "s-quiet")
 
 
+def test_the_chunk_format_stores_every_field() -> None:
+    """Each field of a record has its place in a chunk row; none is dropped or doubled."""
+    kinds = {
+        "session_id": "the chunk's key",
+        "seq": chunks.ROW.fields["seq"],
+        "reset_state": chunks.ROW.fields["reset_state"],
+        "reset_direction": chunks.ROW.fields["reset_direction"],
+        "replied": "flags bit 0",
+    }
+    stored = [*kinds, *chunks.FLOAT_FIELDS]
+    assert sorted(stored) == sorted(FRAME_RECORD_FIELDS)
+    assert len(stored) == len(FRAME_RECORD_FIELDS)
+    assert set(chunks.OPTIONAL_FIELDS) <= set(chunks.FLOAT_FIELDS)
+    assert chunks.ROW.fields["values"][0].shape == (len(chunks.FLOAT_FIELDS),)
+    # Every value of a record changes its chunk: no field is left out of the bytes.
+    record = varied_records("s", 1)[0]._replace(
+        reset_state="progress",
+        reset_target_yaw=1.5,
+        reset_direction="clockwise",
+        reset_progress=0.5,
+    )
+    (base,) = chunks.encode([record])
+    changed = {
+        "seq": 3,
+        "reset_state": "done",
+        "reset_direction": "counterclockwise",
+        "replied": not record.replied,
+        **{name: getattr(record, name) + 1.0 for name in chunks.FLOAT_FIELDS},
+    }
+    for name, value in changed.items():
+        (other,) = chunks.encode([record._replace(**{name: value})])
+        assert other.data != base.data, name
+    (absent,) = chunks.encode([record._replace(reset_progress=None)])
+    assert absent.data != base.data
+
+
 @pytest.mark.parametrize(
     ("dialect", "placeholder", "shape"),
     [
         (sqlite.aiosqlite.dialect(), "?", tuple),
-        (postgresql.asyncpg.dialect(), "$23", tuple),
-        (postgresql.psycopg.dialect(), "%(replied)s", dict),
+        (postgresql.asyncpg.dialect(), "$6", tuple),
+        (postgresql.psycopg.dialect(), "%(data)s", dict),
     ],
     ids=["aiosqlite", "asyncpg", "psycopg"],
 )
-def test_frame_insert_follows_the_dialect(dialect: Any, placeholder: str, shape: type) -> None:
+def test_chunk_insert_follows_the_dialect(dialect: Any, placeholder: str, shape: type) -> None:
     """The statement is compiled for the engine's dialect, not written for SQLite."""
-    frame_insert = _FrameInsert(dialect)
-    assert frame_insert.sql.startswith("INSERT INTO frames (session_id, seq, t,")
-    assert placeholder in frame_insert.sql
-    record = varied_records("s", 1)[0]
-    for rows in ([record], [record.as_row()]):
-        (parameters,) = frame_insert.parameters(rows)
-        assert isinstance(parameters, shape)
-        if shape is dict:
-            assert parameters == record.as_row()
-        else:
-            assert tuple(parameters) == record
+    chunk_insert = _ChunkInsert(dialect)
+    assert chunk_insert.sql.startswith("INSERT INTO frame_chunks (session_id, first_seq,")
+    assert placeholder in chunk_insert.sql
+    chunk = chunks.encode(varied_records("s", 3))[0]
+    (parameters,) = chunk_insert.parameters([chunk])
+    assert isinstance(parameters, shape)
+    if shape is dict:
+        assert parameters == chunk._asdict()
+    else:
+        assert tuple(parameters) == chunk

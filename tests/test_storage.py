@@ -1,19 +1,23 @@
-"""Settings and storage: URLs, SQLite's WAL mode, the layout/session/frame tables, batching."""
+"""Settings and storage: URLs, SQLite's WAL mode, the tables, recordings stored as chunks."""
 
 from __future__ import annotations
 
 import asyncio
 import math
+import struct
+from collections.abc import Awaitable, Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
 from sqlalchemy import text
+from sqlalchemy.exc import IntegrityError
 
 from server.records import FrameRecord
 from server.settings import Settings
-from server.storage import FrameRecorder, SessionRow, StorageError, Store, require_driver
+from server.storage import FrameRecorder, SessionRow, StorageError, Store, chunks, require_driver
+from server.storage import store as store_module
 
 
 def test_default_database_lives_in_the_data_dir(tmp_path: Path) -> None:
@@ -142,3 +146,188 @@ def test_missing_driver_is_one_clear_error() -> None:
     with pytest.raises(StorageError, match="pip install asyncpg"):
         require_driver("postgresql+asyncpg://arc:secret@db.example/arc")
     require_driver("sqlite+aiosqlite:///x.db")
+
+
+# ------------------------------------------------------------- recordings
+def stored_on(tmp_path: Path, scenario: Callable[[Store], Awaitable[None]], *sessions: str) -> None:
+    """Run ``scenario`` on a Store over a real SQLite file holding ``sessions``."""
+
+    async def run() -> None:
+        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        try:
+            for session_id in sessions:
+                await store.insert_session(session_row(session_id))
+            await scenario(store)
+        finally:
+            await store.close()
+
+    asyncio.run(run())
+
+
+def bits(r: FrameRecord) -> list[tuple[type, object]]:
+    """A record's values with each float as its 8 bytes: -0.0 is not 0.0, NaN is NaN."""
+    return [(type(v), struct.pack("<d", v) if type(v) is float else v) for v in r]
+
+
+def every_kind_of_record(session_id: str, *, nan: bool = True) -> list[FrameRecord]:
+    """Every reset state and direction, optional fields present and None, awkward floats.
+
+    ``nan``: NaN among them (a frame never holds one, but the format keeps it).
+    """
+    edges = [-0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -1e-300]
+    edges += [0.1 + 0.2, 1 / 3, 2.0**53 + 2, 7.639437268410976]
+    if nan:  # the plain NaN, and one with a payload
+        edges += [math.nan, struct.unpack("<d", bytes.fromhex("0100f87f" * 2))[0]]
+    out = []
+    for seq, (state, direction) in enumerate(
+        [
+            ("none", None),
+            ("started", "clockwise"),
+            ("progress", "counterclockwise"),
+            ("done", "clockwise"),
+            ("none", None),
+            ("progress", "clockwise"),
+        ]
+    ):
+        base = record(session_id, seq)._replace(reset_state=state, reset_direction=direction)
+        values = {name: edges[(seq + i) % len(edges)] for i, name in enumerate(chunks.FLOAT_FIELDS)}
+        if state == "none":
+            values["reset_target_yaw"] = values["reset_progress"] = None
+        elif seq == 5:
+            values["reset_progress"] = None  # one optional None, the other a number
+        out.append(base._replace(seq=seq * 1_000_003 + 2**50, replied=seq % 2 == 0, **values))
+    return out
+
+
+def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
+    rows = every_kind_of_record("s-bits")
+    assert {r.reset_state for r in rows} == set(chunks.RESET_STATES)
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(rows)
+        got = [r async for r in store.iter_frames("s-bits")]
+        assert [bits(r) for r in got] == [bits(r) for r in rows]
+        assert all(type(r) is FrameRecord for r in got)
+        assert [r async for r in store.iter_frames("no-such-session")] == []
+
+    stored_on(tmp_path, scenario, "s-bits")
+
+
+def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
+    sessions = {name: [record(name, seq) for seq in range(40)] for name in ("s-a", "s-b", "s-c")}
+    batch = [r for rows in zip(*sessions.values(), strict=True) for r in rows]  # a, b, c, a, b, ...
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(batch)
+        for name, rows in sessions.items():
+            assert [bits(r) for r in [r async for r in store.iter_frames(name)]] == [
+                bits(r) for r in rows
+            ]
+        async with store.engine.connect() as connection:
+            counts = (
+                await connection.execute(
+                    text(
+                        "SELECT session_id, count(*), sum(row_count) FROM frame_chunks "
+                        "GROUP BY session_id ORDER BY session_id"
+                    )
+                )
+            ).all()
+        assert [tuple(c) for c in counts] == [("s-a", 1, 40), ("s-b", 1, 40), ("s-c", 1, 40)]
+
+    stored_on(tmp_path, scenario, *sessions)
+
+
+def test_a_long_recording_reads_back_in_order_across_pages(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Small pages, so few rows cross many page and lookup boundaries.
+    monkeypatch.setattr(store_module, "_FRAME_PAGE", 50)
+    monkeypatch.setattr(store_module, "_CHUNK_LOOKUP", 3)
+    rows = [record("s-long", seq) for seq in range(2 * chunks.MAX_CHUNK_ROWS + 500)]
+
+    async def scenario(store: Store) -> None:
+        start = 0
+        for size in [1, 7, 49, 50, 51, 3, 200]:  # chunks smaller and larger than a page
+            await store.insert_frames(rows[start : start + size])
+            start += size
+        await store.insert_frames(rows[start:])  # past MAX_CHUNK_ROWS: split into chunks
+        got = [r async for r in store.iter_frames("s-long")]
+        assert [r.seq for r in got] == list(range(len(rows)))
+        assert got == rows
+
+    stored_on(tmp_path, scenario, "s-long")
+
+
+def test_rows_written_out_of_order_read_back_in_seq_order(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(store_module, "_FRAME_PAGE", 10)
+    rows = [record("s-mixed", seq) for seq in range(100)]
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(rows[0::2])  # overlapping chunks: evens, then odds
+        await store.insert_frames(rows[1::2][::-1])  # and reversed within the batch
+        await store.insert_frames([record("s-mixed", seq) for seq in (150, 120, 101)])
+        got = [r.seq async for r in store.iter_frames("s-mixed")]
+        assert got == [*range(100), 101, 120, 150]
+
+    stored_on(tmp_path, scenario, "s-mixed")
+
+
+def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) -> None:
+    rows = [record("s-dup", seq) for seq in range(10)]
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(rows)
+        with pytest.raises(IntegrityError):
+            await store.insert_frames(rows[:4])  # same session, same first seq
+        with pytest.raises(IntegrityError):  # one bad chunk fails the whole call
+            await store.insert_frames([record("s-other", 0), *rows])
+        with pytest.raises(chunks.ChunkError, match="seq 3 of session 's-dup' is given twice"):
+            await store.insert_frames([record("s-dup", 3), record("s-dup", 3)])
+        assert [r async for r in store.iter_frames("s-dup")] == rows
+        assert [r async for r in store.iter_frames("s-other")] == []
+        with pytest.raises(IntegrityError):  # the session must exist
+            await store.insert_frames([record("s-unknown", 0)])
+
+    stored_on(tmp_path, scenario, "s-dup", "s-other")
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"reset_state": "sideways"}, "reset_state 'sideways' is not one of"),
+        ({"reset_state": None}, "reset_state None is not one of"),
+        ({"reset_direction": "left"}, "reset_direction 'left' is not one of"),
+        ({"reset_direction": ["clockwise"]}, "reset_direction \\['clockwise'\\] is not one of"),
+        ({"pose_x": None}, "pose_x is None"),
+        ({"server_ms": None}, "server_ms is None"),
+        ({"seq": 3.0}, "seq must be an int"),
+        ({"seq": 2**63}, "seq must be an int"),
+        ({"replied": 1}, "replied must be a bool"),
+        ({"session_id": 7}, "session_id must be a str"),
+    ],
+)
+def test_a_value_that_would_not_read_back_is_refused(
+    tmp_path: Path, change: dict[str, object], message: str
+) -> None:
+    good = [record("s-ok", seq) for seq in range(5)]
+    bad = record("s-ok", 5)._replace(**change)
+
+    async def scenario(store: Store) -> None:
+        with pytest.raises(chunks.ChunkError, match=message):
+            await store.insert_frames([*good, bad])
+        assert [r async for r in store.iter_frames("s-ok")] == []  # nothing of the call written
+
+    stored_on(tmp_path, scenario, "s-ok")
+
+
+def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
+    async def scenario(store: Store) -> None:
+        await store.insert_frames([record("s-new", seq) for seq in range(3)])
+        async with store.engine.begin() as connection:
+            await connection.execute(text("UPDATE frame_chunks SET encoding = 99"))
+        with pytest.raises(chunks.ChunkError, match="format 99 is not known"):
+            _ = [r async for r in store.iter_frames("s-new")]
+
+    stored_on(tmp_path, scenario, "s-new")

@@ -2,19 +2,20 @@
 
 Nothing outside this package writes SQL. :class:`Store` is the typed access
 to the tables, :class:`FrameRecorder` batches frame rows off the WebSocket's
-hot path, and :func:`create_database` opens SQLite (WAL) or Postgres.
+hot path, :mod:`.chunks` packs them into the recording's storage format, and
+:func:`create_database` opens SQLite (WAL) or Postgres.
 """
 
 from .database import StorageError, create_database, require_driver, sqlite_path
-from .models import Base, FrameRow, LayoutRow, SessionRow
+from .models import Base, FrameChunkRow, LayoutRow, SessionRow
 from .recorder import FrameRecorder
 from .store import DuplicateLayout, Store
 
 __all__ = [
     "Base",
     "DuplicateLayout",
+    "FrameChunkRow",
     "FrameRecorder",
-    "FrameRow",
     "LayoutRow",
     "SessionRow",
     "StorageError",

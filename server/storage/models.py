@@ -2,22 +2,33 @@
 
 Three tables: ``layouts`` (the documents the server runs), ``sessions`` (one
 row per headset session, written at the welcome and completed at the end) and
-``frames`` (one row per pose stepped, see :class:`server.records.FrameRecord`,
-whose field names the columns repeat). Times that people read are
-timezone-aware UTC datetimes; the per-frame receive time is a float of Unix
-seconds, because it is written 90 times a second and compared numerically.
+``frame_chunks`` (the recording: runs of a session's frame rows, one
+:class:`server.records.FrameRecord` per pose stepped, packed into a blob by
+:mod:`server.storage.chunks`). Times that people read are timezone-aware UTC
+datetimes; the per-frame receive time is a float of Unix seconds, because it
+is written 90 times a second and compared numerically.
 """
 
 from __future__ import annotations
 
 from datetime import UTC, datetime
 
-from sqlalchemy import BigInteger, Boolean, DateTime, Float, ForeignKey, Integer, String, Text
+from sqlalchemy import (
+    BigInteger,
+    Boolean,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    String,
+    Text,
+)
 from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 from sqlalchemy.types import TypeDecorator
 
-__all__ = ["Base", "FrameRow", "LayoutRow", "SessionRow", "UTCDateTime"]
+__all__ = ["Base", "FrameChunkRow", "LayoutRow", "SessionRow", "UTCDateTime"]
 
 
 class UTCDateTime(TypeDecorator[datetime]):
@@ -85,37 +96,29 @@ class SessionRow(Base):
     started_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
     ended_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
     end_reason: Mapped[str | None] = mapped_column(String(300), nullable=True)
-    #: Rows in ``frames`` for this session (poses stepped, replied or coalesced).
+    #: Frame rows recorded for this session (poses stepped, replied or coalesced).
     frame_count: Mapped[int] = mapped_column(Integer, default=0)
 
 
-class FrameRow(Base):
-    """One stepped pose and its frame, in wire units (see server.records.FrameRecord)."""
+class FrameChunkRow(Base):
+    """A run of one session's frame rows, packed (see :mod:`server.storage.chunks`).
 
-    __tablename__ = "frames"
+    One database row per run instead of one per frame: recording is the one
+    write on the server's hot path, and a database row costs the same to
+    write whether it holds one frame or thousands.
+    """
+
+    __tablename__ = "frame_chunks"
 
     session_id: Mapped[str] = mapped_column(
         String(64), ForeignKey("sessions.id", ondelete="CASCADE"), primary_key=True
     )
-    seq: Mapped[int] = mapped_column(BigInteger, primary_key=True)
-    t: Mapped[float] = mapped_column(Float)
-    received_at: Mapped[float] = mapped_column(Float)
-    pose_x: Mapped[float] = mapped_column(Float)
-    pose_z: Mapped[float] = mapped_column(Float)
-    pose_yaw: Mapped[float] = mapped_column(Float)
-    rig_x: Mapped[float] = mapped_column(Float)
-    rig_z: Mapped[float] = mapped_column(Float)
-    rig_yaw: Mapped[float] = mapped_column(Float)
-    virtual_x: Mapped[float] = mapped_column(Float)
-    virtual_z: Mapped[float] = mapped_column(Float)
-    virtual_yaw: Mapped[float] = mapped_column(Float)
-    translation: Mapped[float] = mapped_column(Float)
-    rotation: Mapped[float] = mapped_column(Float)
-    curvature: Mapped[float] = mapped_column(Float)
-    alignment: Mapped[float] = mapped_column(Float)
-    reset_state: Mapped[str] = mapped_column(String(8))
-    reset_target_yaw: Mapped[float | None] = mapped_column(Float, nullable=True)
-    reset_direction: Mapped[str | None] = mapped_column(String(16), nullable=True)
-    reset_progress: Mapped[float | None] = mapped_column(Float, nullable=True)
-    server_ms: Mapped[float] = mapped_column(Float)
-    replied: Mapped[bool] = mapped_column(Boolean)
+    #: The smallest and largest seq in the chunk (its rows are in seq order).
+    first_seq: Mapped[int] = mapped_column(BigInteger, primary_key=True)
+    last_seq: Mapped[int] = mapped_column(BigInteger)
+    #: Frame rows in ``data``.
+    row_count: Mapped[int] = mapped_column(Integer)
+    #: The format of ``data`` (``server.storage.chunks.FORMAT`` when written now).
+    encoding: Mapped[int] = mapped_column(Integer)
+    #: The rows, packed; last, so reading a chunk's key and size skips it.
+    data: Mapped[bytes] = mapped_column(LargeBinary)

@@ -11,10 +11,10 @@ soak benchmark (50 headsets connecting at once) lost session starts that
 way. Waiting on an asyncio lock costs nothing and never fails; Postgres,
 with real concurrent writers, takes no lock.
 
-Frame rows, the one write on the hot path, skip the ORM: they go to the
-driver as one ``executemany`` of positional tuples (see :class:`_FrameInsert`),
-which costs about a third of the CPU per row of an ORM bulk insert of dicts
-(``bench/recorder.py``).
+Frame rows, the one write on the hot path, are stored as chunks (one
+database row per session per batch, the rows packed by
+:mod:`server.storage.chunks`), and the chunks skip the ORM: they go to the
+driver as one ``executemany`` of positional tuples (see :class:`_ChunkInsert`).
 """
 
 from __future__ import annotations
@@ -26,88 +26,84 @@ from datetime import datetime
 from operator import itemgetter
 from typing import Any
 
-from sqlalchemy import Boolean, Float, Integer, String, delete, func, insert, select, update
+import numpy as np
+from numpy.typing import NDArray
+from sqlalchemy import Integer, LargeBinary, String, delete, func, insert, select, update
 from sqlalchemy.engine import Dialect
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
 
 from ..errors import ArcRdwError
 from ..records import FRAME_RECORD_FIELDS, FrameRecord
+from .chunks import Chunk, decode, encode, records
 from .database import create_database
-from .models import FrameRow, LayoutRow, SessionRow
+from .models import FrameChunkRow, LayoutRow, SessionRow
 
 __all__ = ["DuplicateLayout", "Store"]
 
-#: Frame rows read per query when streaming a recording: large enough that the
-#: round trips do not dominate, small enough to keep memory flat.
-_FRAME_PAGE = 2_000
+#: Frame rows read per query when streaming a recording (whole chunks, at
+#: least one): large enough that the round trips do not dominate, small
+#: enough to keep memory flat.
+_FRAME_PAGE = 8_192
+#: Most chunks whose sizes one query looks up to fill a page.
+_CHUNK_LOOKUP = 1_024
 
 
 class DuplicateLayout(ArcRdwError):
     """Raised when a layout is inserted under a name that is taken."""
 
 
-#: Column types whose values (str, int, float, bool, None) every driver binds
-#: as they are, so frame rows can skip SQLAlchemy's bind processing. (On SQLite
-#: its processors for these turn an int into a float, which a REAL column does
-#: anyway, and check that a Boolean is a bool before storing it as 0 or 1, as
-#: sqlite3 stores a bool; a record's ``replied`` is always a bool.) A column of
-#: another type (a TypeDecorator, a date) makes :class:`_FrameInsert` refuse
-#: to start rather than bind its values wrongly.
-_PLAIN_TYPES = (String, Integer, Float, Boolean)
+#: Column types whose values (str, int, bytes) every driver binds as they
+#: are, so chunk rows can skip SQLAlchemy's bind processing (on SQLite its
+#: LargeBinary processor only wraps bytes in a memoryview). A column of another
+#: type (a TypeDecorator, a date) makes :class:`_ChunkInsert` refuse to start
+#: rather than bind its values wrongly.
+_PLAIN_TYPES = (String, Integer, LargeBinary)
 
 
-class _FrameInsert:
-    """The frames INSERT for one dialect, built once, and its parameters' shape.
+class _ChunkInsert:
+    """The frame_chunks INSERT for one dialect, built once, and its parameters' shape.
 
-    The statement is SQLAlchemy's own ``insert(frames)`` compiled for the
-    dialect, so the placeholders are right for any driver (``?`` for
+    The statement is SQLAlchemy's own ``insert(frame_chunks)`` compiled for
+    the dialect, so the placeholders are right for any driver (``?`` for
     aiosqlite, ``$1`` for asyncpg, ``%(name)s`` for psycopg); it is then run
     with ``exec_driver_sql``, which hands the rows to the driver's
     ``executemany`` untouched. A positional dialect gets tuples in the
-    statement's column order (a :class:`FrameRecord` as it is, when that is
-    :data:`FRAME_RECORD_FIELDS` order), a named one gets dicts.
+    statement's column order (a :class:`~server.storage.chunks.Chunk` as it
+    is, when that is the table's order), a named one gets dicts.
     """
 
     def __init__(self, dialect: Dialect) -> None:
-        table = FrameRow.metadata.tables[FrameRow.__tablename__]
+        table = FrameChunkRow.metadata.tables[FrameChunkRow.__tablename__]
         columns = {column.name: column for column in table.columns}
-        if set(columns) != set(FRAME_RECORD_FIELDS):
-            raise RuntimeError("the frames table and FrameRecord have different columns")
+        if set(columns) != set(Chunk._fields):
+            raise RuntimeError("the frame_chunks table and Chunk have different columns")
         for name, column in columns.items():
             if not isinstance(column.type, _PLAIN_TYPES):
-                raise RuntimeError(f"frames.{name} needs bind processing; extend _FrameInsert")
+                raise RuntimeError(f"frame_chunks.{name} needs bind processing; extend this")
         compiled = insert(table).compile(dialect=dialect)
         self.sql = str(compiled)
         self.positional = bool(compiled.positional)
         order = tuple(compiled.positiontup or ()) if self.positional else tuple(compiled.binds)
-        if set(order) != set(FRAME_RECORD_FIELDS) or len(order) != len(FRAME_RECORD_FIELDS):
+        if set(order) != set(Chunk._fields) or len(order) != len(Chunk._fields):
             raise RuntimeError(f"unexpected parameters in {self.sql!r}: {order}")
         #: Column names in the statement's parameter order.
         self.order = order
-        #: A record or tuple (FRAME_RECORD_FIELDS order) to the statement's order;
-        #: None when they agree.
-        index = [FRAME_RECORD_FIELDS.index(name) for name in order]
+        index = [Chunk._fields.index(name) for name in order]
         self._reorder = None if index == list(range(len(index))) else itemgetter(*index)
-        self._from_mapping = itemgetter(*order)
 
-    def parameters(
-        self, rows: Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]
-    ) -> Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]:
-        """``rows`` as the driver's executemany takes them (no copy in the usual case)."""
-        if isinstance(rows[0], Mapping):
-            mappings: Sequence[Mapping[str, Any]] = rows  # type: ignore[assignment]
-            if not self.positional:
-                return mappings
-            get = self._from_mapping
-            return [get(row) for row in mappings]
-        tuples: Sequence[Sequence[Any]] = rows  # type: ignore[assignment]
+    def parameters(self, chunks: list[Chunk]) -> Sequence[Sequence[Any]] | list[dict[str, Any]]:
+        """``chunks`` as the driver's executemany takes them (no copy in the usual case)."""
         if not self.positional:
-            return [dict(zip(FRAME_RECORD_FIELDS, row, strict=True)) for row in tuples]
+            return [chunk._asdict() for chunk in chunks]
         if self._reorder is None:
-            return tuples
+            return chunks
         reorder = self._reorder
-        return [reorder(row) for row in tuples]
+        return [reorder(chunk) for chunk in chunks]
+
+
+#: A mapping row (``FrameRecord.as_row()``) as a tuple in record order.
+_from_mapping = itemgetter(*FRAME_RECORD_FIELDS)
 
 
 class Store:
@@ -119,7 +115,7 @@ class Store:
         self._write_lock: contextlib.AbstractAsyncContextManager[Any] = (
             asyncio.Lock() if engine.dialect.name == "sqlite" else contextlib.nullcontext()
         )
-        self._frame_insert = _FrameInsert(engine.dialect)
+        self._chunk_insert = _ChunkInsert(engine.dialect)
 
     @contextlib.asynccontextmanager
     async def _write(self) -> AsyncIterator[AsyncSession]:
@@ -225,43 +221,92 @@ class Store:
     async def insert_frames(
         self, rows: Sequence[FrameRecord] | Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]
     ) -> None:
-        """Insert frame rows in one transaction, one driver ``executemany``.
+        """Insert frame rows in one transaction: a chunk per session, one ``executemany``.
 
         ``rows`` are :class:`FrameRecord` instances (or tuples of the same
         values in :data:`FRAME_RECORD_FIELDS` order), or all mappings of
-        column name to value (``FrameRecord.as_row()``). Values go to the
-        driver as they are (str, int, float, bool or None, as a record holds
-        them), without SQLAlchemy's type processing; see ``_PLAIN_TYPES``.
+        field name to value (``FrameRecord.as_row()``); they may mix
+        sessions. Each session's rows become one chunk (several past
+        ``chunks.MAX_CHUNK_ROWS``), stored in ``seq`` order.
+
+        Raises :class:`~server.storage.chunks.ChunkError` (writing nothing)
+        for a value that would not read back as it is, or a seq given twice
+        for a session, and the driver's IntegrityError for a chunk whose
+        session and first seq are stored already, or whose session does not
+        exist.
         """
         if not rows:
             return
-        frame_insert = self._frame_insert
-        parameters = frame_insert.parameters(rows)
+        if isinstance(rows[0], Mapping):
+            mappings: Sequence[Mapping[str, Any]] = rows  # type: ignore[assignment]
+            rows = [_from_mapping(row) for row in mappings]
+        chunks = encode(rows)  # type: ignore[arg-type]
+        parameters = self._chunk_insert.parameters(chunks)
         async with self._write_lock, self.engine.begin() as connection:
-            await connection.exec_driver_sql(frame_insert.sql, parameters)
+            await connection.exec_driver_sql(self._chunk_insert.sql, parameters)
 
     async def iter_frames(self, session_id: str) -> AsyncIterator[FrameRecord]:
-        """A session's frame rows in ``seq`` order, read page by page."""
-        after = -1
+        """A session's frame rows in ``seq`` order, read a page of chunks at a time.
+
+        Chunks are read in ``first_seq`` order. The recorder writes each
+        session's rows in arrival order, which is seq order, so chunks do not
+        overlap; rows written out of order may, and are merged: rows below
+        the next chunk's first seq are final (its rows and every later
+        chunk's are above it), the rest wait for it.
+        """
+        after: int | None = None
+        pending: NDArray[Any] | None = None
         while True:
             # Shielded: a client that disconnects mid-download cancels the
             # stream, and a query cancelled half-way can leave its pooled
             # connection unusable; the page is cheap to finish instead.
-            page = await asyncio.shield(self._frame_page(session_id, after))
-            make = FrameRecord._make
-            for values in page:
-                yield make(values)
-            if len(page) < _FRAME_PAGE:
-                return
-            after = page[-1][1]  # seq
+            page = await asyncio.shield(self._chunk_page(session_id, after))
+            for first_seq, encoding, row_count, data in page:
+                table = decode(encoding, row_count, data)
+                if pending is not None:
+                    cut = int(np.searchsorted(pending["seq"], first_seq))
+                    for record in records(session_id, pending[:cut]):
+                        yield record
+                    if cut < len(pending):
+                        table = np.concatenate((pending[cut:], table))
+                        table = table[np.argsort(table["seq"], kind="stable")]
+                pending = table
+            if not page:
+                break
+            after = page[-1][0]
+        if pending is not None:
+            for record in records(session_id, pending):
+                yield record
 
-    async def _frame_page(self, session_id: str, after: int) -> list[tuple[Any, ...]]:
-        columns = [getattr(FrameRow, name) for name in FRAME_RECORD_FIELDS]
+    async def _chunk_page(
+        self, session_id: str, after: int | None
+    ) -> list[tuple[int, int, int, bytes]]:
+        """The chunks after first seq ``after``: some ``_FRAME_PAGE`` rows, one chunk at least."""
+        chunk = FrameChunkRow
+        where = [chunk.session_id == session_id]
+        if after is not None:
+            where.append(chunk.first_seq > after)
         async with self._sessions() as db:
+            sizes = (
+                await db.execute(
+                    select(chunk.first_seq, chunk.row_count)
+                    .where(*where)
+                    .order_by(chunk.first_seq)
+                    .limit(_CHUNK_LOOKUP)
+                )
+            ).all()
+            if not sizes:
+                return []
+            rows = 0
+            last = sizes[0][0]
+            for first_seq, row_count in sizes:
+                if rows and rows + row_count > _FRAME_PAGE:
+                    break
+                rows += row_count
+                last = first_seq
             result = await db.execute(
-                select(*columns)
-                .where(FrameRow.session_id == session_id, FrameRow.seq > after)
-                .order_by(FrameRow.seq)
-                .limit(_FRAME_PAGE)
+                select(chunk.first_seq, chunk.encoding, chunk.row_count, chunk.data)
+                .where(*where, chunk.first_seq <= last)
+                .order_by(chunk.first_seq)
             )
-            return [tuple(row) for row in result.all()]
+            return [tuple(row) for row in result.all()]  # type: ignore[misc]
