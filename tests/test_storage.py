@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import logging
 import math
+import sqlite3
 import struct
 from collections.abc import Awaitable, Callable
 from datetime import UTC, datetime
@@ -331,3 +334,117 @@ def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
             _ = [r async for r in store.iter_frames("s-new")]
 
     stored_on(tmp_path, scenario, "s-new")
+
+
+def unsigned_zeros(r: FrameRecord) -> FrameRecord:
+    return r._replace(**{n: 0.0 for n in chunks.FLOAT_FIELDS if getattr(r, n) == 0.0})
+
+
+#: The tables of a database written before recordings were chunked, as that
+#: version's SQLAlchemy models created them on SQLite.
+LEGACY_SCHEMA = """
+CREATE TABLE sessions (
+    id VARCHAR(64) NOT NULL, layout_name VARCHAR(64) NOT NULL,
+    layout_digest VARCHAR(64) NOT NULL, controller_name VARCHAR(32) NOT NULL,
+    controller_params TEXT NOT NULL, virtual_start_x FLOAT NOT NULL,
+    virtual_start_z FLOAT NOT NULL, virtual_start_yaw FLOAT NOT NULL,
+    client_name VARCHAR(64), client_version VARCHAR(32), client_device VARCHAR(64),
+    client_address VARCHAR(64), started_at DATETIME NOT NULL, ended_at DATETIME,
+    end_reason VARCHAR(300), frame_count INTEGER NOT NULL, PRIMARY KEY (id)
+);
+CREATE TABLE frames (
+    session_id VARCHAR(64) NOT NULL, seq BIGINT NOT NULL, t FLOAT NOT NULL,
+    received_at FLOAT NOT NULL, pose_x FLOAT NOT NULL, pose_z FLOAT NOT NULL,
+    pose_yaw FLOAT NOT NULL, rig_x FLOAT NOT NULL, rig_z FLOAT NOT NULL,
+    rig_yaw FLOAT NOT NULL, virtual_x FLOAT NOT NULL, virtual_z FLOAT NOT NULL,
+    virtual_yaw FLOAT NOT NULL, translation FLOAT NOT NULL, rotation FLOAT NOT NULL,
+    curvature FLOAT NOT NULL, alignment FLOAT NOT NULL, reset_state VARCHAR(8) NOT NULL,
+    reset_target_yaw FLOAT, reset_direction VARCHAR(16), reset_progress FLOAT,
+    server_ms FLOAT NOT NULL, replied BOOLEAN NOT NULL,
+    PRIMARY KEY (session_id, seq),
+    FOREIGN KEY(session_id) REFERENCES sessions (id) ON DELETE CASCADE
+);
+"""
+LEGACY_COLUMNS = [
+    *("session_id", "seq", "t", "received_at", "pose_x", "pose_z", "pose_yaw"),
+    *("rig_x", "rig_z", "rig_yaw", "virtual_x", "virtual_z", "virtual_yaw"),
+    *("translation", "rotation", "curvature", "alignment", "reset_state", "reset_target_yaw"),
+    *("reset_direction", "reset_progress", "server_ms", "replied"),
+]
+
+
+def legacy_database(path: Path, frames: dict[str, list[FrameRecord]]) -> None:
+    """A database file as the per-row version left it, with ``frames`` recorded."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with contextlib.closing(sqlite3.connect(path)) as db:
+        db.executescript(LEGACY_SCHEMA)
+        for session_id, rows in frames.items():
+            db.execute(
+                "INSERT INTO sessions VALUES (?, 'paper-a', ?, 'arc', '{}', 0.0, 0.0, 0.0, "
+                "NULL, NULL, NULL, NULL, '2026-01-02 03:04:05.000000', NULL, NULL, ?)",
+                (session_id, "0" * 64, len(rows)),
+            )
+            placeholders = ", ".join("?" * len(LEGACY_COLUMNS))
+            db.executemany(
+                f"INSERT INTO frames ({', '.join(LEGACY_COLUMNS)}) VALUES ({placeholders})",
+                [tuple(getattr(r, name) for name in LEGACY_COLUMNS) for r in rows],
+            )
+        db.commit()
+
+
+def test_a_legacy_per_row_recording_is_converted_on_opening(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    settings = Settings(data_dir=tmp_path)
+    frames = {
+        "s-old": [
+            *every_kind_of_record("s-old", nan=False),
+            *(record("s-old", 2**51 + i) for i in range(5000)),
+        ],
+        "s-older": [record("s-older", seq) for seq in range(3)],
+        "s-empty": [],
+    }
+    legacy_database(tmp_path / "arc-rdw.db", frames)
+    # What the per-row table kept: SQLite stores a NaN as NULL (so it never held
+    # one) and reads -0.0 back as 0.0; everything else it kept exactly.
+    for rows in frames.values():
+        rows[:] = [unsigned_zeros(r) for r in rows]
+
+    async def scenario() -> None:
+        with caplog.at_level(logging.INFO, logger="server.storage.legacy"):
+            store = await Store.open(settings.database_url)
+        try:
+            for session_id, rows in frames.items():
+                got = [r async for r in store.iter_frames(session_id)]
+                assert [bits(r) for r in got] == [bits(r) for r in rows]
+                row = await store.get_session(session_id)
+                assert row is not None and row.frame_count == len(rows)
+            async with store.engine.connect() as connection:
+                tables = (await connection.execute(text("SELECT name FROM sqlite_master"))).all()
+            assert "frames" not in {t[0] for t in tables}
+        finally:
+            await store.close()
+        store = await Store.open(settings.database_url)  # opening again changes nothing
+        try:
+            assert len([r async for r in store.iter_frames("s-old")]) == len(frames["s-old"])
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+    lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.legacy"]
+    assert lines == ["converted the legacy frames table: 5009 frame rows into 3 chunks"]
+
+
+def test_a_legacy_recording_that_cannot_be_converted_is_left_as_it_was(tmp_path: Path) -> None:
+    rows = [record("s-odd", seq) for seq in range(10)]
+    rows[7] = rows[7]._replace(reset_state="sideways")
+    legacy_database(tmp_path / "arc-rdw.db", {"s-odd": rows})
+
+    async def scenario() -> None:
+        with pytest.raises(StorageError, match="reset_state 'sideways'"):
+            await Store.open(Settings(data_dir=tmp_path).database_url)
+
+    asyncio.run(scenario())
+    with contextlib.closing(sqlite3.connect(tmp_path / "arc-rdw.db")) as db:
+        assert db.execute("SELECT count(*) FROM frames").fetchone() == (10,)
+        assert db.execute("SELECT count(*) FROM frame_chunks").fetchone() == (0,)

@@ -6,6 +6,9 @@ recorder), and a commit costs an append to the WAL instead of an fsync of the
 database; after a power cut the last commits may be lost but the database
 stays consistent, which is the right trade for telemetry. Foreign keys are
 switched on so deleting a session would cascade to its frames.
+
+Opening a database also converts a recording table of an earlier version
+(one row per frame) into chunks, see :mod:`server.storage.legacy`.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from sqlalchemy.engine import URL, make_url
 from sqlalchemy.ext.asyncio import AsyncEngine, create_async_engine
 
 from ..errors import ArcRdwError
+from .legacy import convert_legacy_frames
 from .models import Base
 
 __all__ = ["StorageError", "create_database", "require_driver", "sqlite_path"]
@@ -61,13 +65,14 @@ def require_driver(database_url: str) -> None:
 
 
 async def create_database(database_url: str) -> AsyncEngine:
-    """An engine for ``database_url`` with every table created.
+    """An engine for ``database_url`` with every table created (and legacy ones converted).
 
     Raises
     ------
     StorageError
-        When the driver is not installed (asyncpg for Postgres) or the
-        database cannot be opened.
+        When the driver is not installed (asyncpg for Postgres), the
+        database cannot be opened, or a legacy recording cannot be converted
+        (the database is then left as it was).
     """
     url = make_url(database_url)
     path = sqlite_path(url)
@@ -80,6 +85,7 @@ async def create_database(database_url: str) -> AsyncEngine:
     try:
         async with engine.begin() as connection:
             await connection.run_sync(Base.metadata.create_all)
+            await connection.run_sync(convert_legacy_frames)
     except Exception as exc:
         await engine.dispose()
         raise StorageError(f"cannot open the database {url.render_as_string()}: {exc}") from exc
