@@ -253,7 +253,7 @@ def test_a_batch_the_database_refuses_is_dropped_and_the_next_one_written(
 
 
 class SlowStore(Store):
-    """A Store whose frame writes wait for the test's go-ahead."""
+    """A Store whose frame writes wait for the test's go-ahead (close it: it holds a connection)."""
 
     def __init__(self, store: Store) -> None:
         super().__init__(store.engine)
@@ -287,6 +287,7 @@ def test_stop_finishes_a_write_in_progress_and_writes_everything(tmp_path: Path)
         await asyncio.wait_for(stopping, 10)
         assert (recorder.written, recorder.dropped, recorder.pending) == (700, 0, 0)
         assert [exact(r) for r in await stored(store, "s-stop")] == [exact(r) for r in records]
+        await slow.close()
 
     with_store(tmp_path, scenario, "s-stop")
 
@@ -314,6 +315,7 @@ def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Pat
             assert all(n >= 100 for n in slow.batches), slow.batches
         finally:
             await recorder.stop()
+            await slow.close()
         assert (recorder.written, recorder.pending) == (250, 0)
         assert [exact(r) for r in await stored(store, "s-cadence")] == [exact(r) for r in records]
 

@@ -15,12 +15,18 @@ Frame rows, the one write on the hot path, are stored as chunks (one
 database row per session per batch, the rows packed by
 :mod:`server.storage.chunks`), and the chunks skip the ORM: they go to the
 driver as one ``executemany`` of positional tuples (see :class:`_ChunkInsert`).
+On a SQLite file they skip SQLAlchemy altogether and go to an aiosqlite
+connection kept for them: every call through SQLAlchemy's async adaptation
+is a round trip to aiosqlite's thread, about 60 µs of CPU on the development
+machine, and a transaction took five (cursor, execute, close, commit, and
+the pool's rollback on return), more than packing 256 rows.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import sqlite3
 from collections.abc import AsyncIterator, Mapping, Sequence
 from datetime import datetime
 from operator import itemgetter
@@ -30,13 +36,13 @@ import numpy as np
 from numpy.typing import NDArray
 from sqlalchemy import Integer, LargeBinary, String, delete, func, insert, select, update
 from sqlalchemy.engine import Dialect
-from sqlalchemy.exc import IntegrityError
-from sqlalchemy.ext.asyncio import AsyncEngine, AsyncSession, async_sessionmaker
+from sqlalchemy.exc import DBAPIError, IntegrityError
+from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, AsyncSession, async_sessionmaker
 
 from ..errors import ArcRdwError
 from ..records import FRAME_RECORD_FIELDS, FrameRecord
 from .chunks import Chunk, decode, encode, records
-from .database import create_database
+from .database import create_database, sqlite_path
 from .models import FrameChunkRow, LayoutRow, SessionRow
 
 __all__ = ["DuplicateLayout", "Store"]
@@ -116,6 +122,11 @@ class Store:
             asyncio.Lock() if engine.dialect.name == "sqlite" else contextlib.nullcontext()
         )
         self._chunk_insert = _ChunkInsert(engine.dialect)
+        #: SQLite files: chunks go straight to the aiosqlite connection kept
+        #: for them (see the module docstring); other databases: SQLAlchemy.
+        self._direct = engine.dialect.driver == "aiosqlite" and sqlite_path(engine.url) is not None
+        self._chunk_connection: AsyncConnection | None = None
+        self._chunk_driver: Any = None
 
     @contextlib.asynccontextmanager
     async def _write(self) -> AsyncIterator[AsyncSession]:
@@ -130,6 +141,7 @@ class Store:
 
     async def close(self) -> None:
         """Close every pooled connection."""
+        await self._release_chunk_connection()
         await self.engine.dispose()
 
     # ------------------------------------------------------------- layouts
@@ -242,8 +254,49 @@ class Store:
             rows = [_from_mapping(row) for row in mappings]
         chunks = encode(rows)  # type: ignore[arg-type]
         parameters = self._chunk_insert.parameters(chunks)
-        async with self._write_lock, self.engine.begin() as connection:
-            await connection.exec_driver_sql(self._chunk_insert.sql, parameters)
+        async with self._write_lock:
+            if self._direct:  # aiosqlite: positional, so tuples
+                await self._insert_chunks_directly(parameters)  # type: ignore[arg-type]
+                return
+            async with self.engine.begin() as connection:
+                await connection.exec_driver_sql(self._chunk_insert.sql, parameters)
+
+    async def _insert_chunks_directly(self, parameters: Sequence[Sequence[Any]]) -> None:
+        """One ``executemany`` and one ``commit`` on the aiosqlite connection kept for chunks.
+
+        Two trips to aiosqlite's thread instead of five through SQLAlchemy's
+        adaptation (cursor, execute, close, commit, and the pool's rollback
+        when the connection is returned). The sqlite3 module opens the
+        transaction itself before the INSERT. Called with the write lock held.
+        """
+        if self._chunk_driver is None:
+            connection = await self.engine.connect()
+            try:
+                self._chunk_driver = (await connection.get_raw_connection()).driver_connection
+            except BaseException:
+                await connection.close()
+                raise
+            self._chunk_connection = connection
+        driver = self._chunk_driver
+        try:
+            await driver.executemany(self._chunk_insert.sql, parameters)
+            await driver.commit()
+        except BaseException as exc:
+            # Hand the connection back: the pool rolls it back (after the
+            # statement, even a cancelled one: aiosqlite runs them in order),
+            # and the next write takes a fresh one.
+            await asyncio.shield(self._release_chunk_connection())
+            if isinstance(exc, sqlite3.Error):
+                # The same exception as through SQLAlchemy (IntegrityError, ...).
+                raise DBAPIError.instance(
+                    self._chunk_insert.sql, None, exc, sqlite3.Error, dialect=self.engine.dialect
+                ) from exc
+            raise
+
+    async def _release_chunk_connection(self) -> None:
+        connection, self._chunk_connection, self._chunk_driver = self._chunk_connection, None, None
+        if connection is not None:
+            await connection.close()
 
     async def iter_frames(self, session_id: str) -> AsyncIterator[FrameRecord]:
         """A session's frame rows in ``seq`` order, read a page of chunks at a time.
