@@ -296,6 +296,25 @@ def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) 
     stored_on(tmp_path, scenario, "s-dup", "s-other")
 
 
+def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_path: Path) -> None:
+    """More chunks than one SQLite statement takes (166) still form one transaction."""
+    names = [f"s-{i:03}" for i in range(200)]
+    first = [record(name, seq) for seq in range(2) for name in names]
+    second = [record(name, seq) for seq in range(2, 4) for name in names]
+
+    async def scenario(store: Store) -> None:
+        await store.insert_frames(first)
+        with pytest.raises(IntegrityError):  # the last session's chunk starts at a stored seq
+            await store.insert_frames([*second, record(names[-1], 0)])
+        for name in names:
+            assert [r.seq async for r in store.iter_frames(name)] == [0, 1]
+        await store.insert_frames(second)
+        for name in (names[0], names[-1]):
+            assert [r.seq async for r in store.iter_frames(name)] == [0, 1, 2, 3]
+
+    stored_on(tmp_path, scenario, *names)
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -19,7 +19,9 @@ On a SQLite file they skip SQLAlchemy altogether and go to an aiosqlite
 connection kept for them: every call through SQLAlchemy's async adaptation
 is a round trip to aiosqlite's thread, about 60 µs of CPU on the development
 machine, and a transaction took five (cursor, execute, close, commit, and
-the pool's rollback on return), more than packing 256 rows.
+the pool's rollback on return), more than packing 256 rows. There a batch is
+one multi-row INSERT in autocommit mode: one round trip, and one statement
+is one transaction.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import contextlib
 import sqlite3
 from collections.abc import AsyncIterator, Mapping, Sequence
 from datetime import datetime
+from itertools import chain
 from operator import itemgetter
 from typing import Any
 
@@ -97,6 +100,16 @@ class _ChunkInsert:
         self.order = order
         index = [Chunk._fields.index(name) for name in order]
         self._reorder = None if index == list(range(len(index))) else itemgetter(*index)
+        head, values = self.sql.split(" VALUES ")
+        self._head, self._values = f"{head} VALUES ", values
+        self._rows_sql: dict[int, str] = {}
+
+    def rows_sql(self, rows: int) -> str:
+        """The INSERT of ``rows`` rows in one statement (a positional dialect's)."""
+        sql = self._rows_sql.get(rows)
+        if sql is None:
+            sql = self._rows_sql[rows] = self._head + ", ".join([self._values] * rows)
+        return sql
 
     def parameters(self, chunks: list[Chunk]) -> Sequence[Sequence[Any]] | list[dict[str, Any]]:
         """``chunks`` as the driver's executemany takes them (no copy in the usual case)."""
@@ -107,6 +120,10 @@ class _ChunkInsert:
         reorder = self._reorder
         return [reorder(chunk) for chunk in chunks]
 
+
+#: Most chunks in one multi-row INSERT on SQLite: 999 parameters, the lowest
+#: limit a SQLite build has had (32,766 since 3.32).
+_CHUNKS_PER_STATEMENT = 999 // len(Chunk._fields)
 
 #: A mapping row (``FrameRecord.as_row()``) as a tuple in record order.
 _from_mapping = itemgetter(*FRAME_RECORD_FIELDS)
@@ -262,29 +279,40 @@ class Store:
                 await connection.exec_driver_sql(self._chunk_insert.sql, parameters)
 
     async def _insert_chunks_directly(self, parameters: Sequence[Sequence[Any]]) -> None:
-        """One ``executemany`` and one ``commit`` on the aiosqlite connection kept for chunks.
+        """The chunks as one multi-row INSERT on the aiosqlite connection kept for them.
 
-        Two trips to aiosqlite's thread instead of five through SQLAlchemy's
+        One trip to aiosqlite's thread instead of five through SQLAlchemy's
         adaptation (cursor, execute, close, commit, and the pool's rollback
-        when the connection is returned). The sqlite3 module opens the
-        transaction itself before the INSERT. Called with the write lock held.
+        when the connection is returned). The connection is in autocommit
+        mode, where a single statement is its own transaction: all its rows
+        are written or, if one fails, none. More chunks than one statement
+        takes go in an explicit transaction. Called with the write lock held.
         """
-        if self._chunk_driver is None:
+        driver = self._chunk_driver
+        if driver is None:
             connection = await self.engine.connect()
             try:
-                self._chunk_driver = (await connection.get_raw_connection()).driver_connection
+                await connection.execution_options(isolation_level="AUTOCOMMIT")
+                driver = (await connection.get_raw_connection()).driver_connection
             except BaseException:
                 await connection.close()
                 raise
-            self._chunk_connection = connection
-        driver = self._chunk_driver
+            self._chunk_connection, self._chunk_driver = connection, driver
+        statement = self._chunk_insert.rows_sql
         try:
-            await driver.executemany(self._chunk_insert.sql, parameters)
-            await driver.commit()
+            if len(parameters) <= _CHUNKS_PER_STATEMENT:
+                await driver.execute(statement(len(parameters)), [*chain.from_iterable(parameters)])
+                return
+            await driver.execute("BEGIN")
+            for start in range(0, len(parameters), _CHUNKS_PER_STATEMENT):
+                part = parameters[start : start + _CHUNKS_PER_STATEMENT]
+                await driver.execute(statement(len(part)), [*chain.from_iterable(part)])
+            await driver.execute("COMMIT")
         except BaseException as exc:
-            # Hand the connection back: the pool rolls it back (after the
-            # statement, even a cancelled one: aiosqlite runs them in order),
-            # and the next write takes a fresh one.
+            # Hand the connection back: the pool rolls back an open
+            # transaction (after the statement, even a cancelled one:
+            # aiosqlite runs calls in order), and the next write takes a
+            # fresh connection.
             await asyncio.shield(self._release_chunk_connection())
             if isinstance(exc, sqlite3.Error):
                 # The same exception as through SQLAlchemy (IntegrityError, ...).
