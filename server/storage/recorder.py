@@ -2,11 +2,13 @@
 
 The WebSocket endpoint calls :meth:`FrameRecorder.append` for every stepped
 pose; that only appends to an in-memory buffer. A background task writes the
-buffer with one ``executemany`` per transaction whenever ``batch_size`` rows
-are waiting (leaving a partial batch for later), and everything once
-``flush_interval`` has passed without a full batch; a session that ends
-calls :meth:`FrameRecorder.flush` so its rows are in the database before its
-session row is completed.
+buffer, one :meth:`~server.storage.Store.insert_frames` transaction per batch
+(a chunk per session in it), whenever ``batch_size`` rows are waiting
+(leaving a partial batch for later), and everything once ``flush_interval``
+has passed without a full batch; a session that ends calls
+:meth:`FrameRecorder.flush` so its rows are in the database before its
+session row is completed. Rows here are frame rows (one per pose), whatever
+the database rows they are packed into.
 
 Loss bound: a crash (``kill -9``, power cut) loses the rows still in memory,
 which is at most one batch: fewer than ``batch_size`` rows, and none older
@@ -16,9 +18,10 @@ flushed before the database is closed, and :meth:`FrameRecorder.stop` lets a
 write in progress finish instead of cancelling it.
 
 Memory bound: at most ``max_buffer`` rows wait in memory (plus the batch being
-written). A row is a :class:`~server.records.FrameRecord`, about 0.7 kB
-with its values, so the default 100,000 rows is some 70 MB, ten seconds of a
-server taking 10,000 poses a second. A server that steps poses can also write
+written, and its packed chunks at 155 bytes a row). A row is a
+:class:`~server.records.FrameRecord`, about 0.7 kB with its values, so the
+default 100,000 rows is some 70 MB, ten seconds of a server taking 10,000
+poses a second. A server that steps poses can also write
 them: writing a row costs a fraction of stepping it (``bench/recorder.py``),
 so the buffer fills when the database stalls (a full or hung disk, a lost
 Postgres connection), not because the server is busy. Then the **oldest**
@@ -26,7 +29,8 @@ rows are dropped, one per row appended, so the newest ``max_buffer`` rows are
 kept and memory stays flat; drops are counted in :attr:`FrameRecorder.dropped`
 and logged, the first at once, then at most one line per
 ``_DROP_LOG_INTERVAL_S``, and a last line for the rest when the buffer has
-drained. A batch the database refuses is dropped too (logged with its error)
+drained. A batch the database refuses (a value the chunk format cannot store,
+rows recorded already) is dropped too, all of it, logged with its error,
 rather than retried forever.
 """
 
