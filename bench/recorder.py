@@ -1,25 +1,51 @@
 """CPU per recorded row: building a FrameRecord, buffering it and writing it to SQLite.
 
-Every pose a headset session steps becomes one ``frames`` row
+Every pose a headset session steps becomes one frame row
 (``server.records.FrameRecord.of``), queued by ``FrameRecorder.append`` and
-written in batches by ``Store.insert_frames``; this measures each part in µs
-of process CPU per row (``time.process_time``, so the aiosqlite thread that
-runs the ``executemany`` counts too), on a fresh temporary SQLite file per
-run, the server's settings otherwise (WAL, ``synchronous=NORMAL``).
+written in batches by ``Store.insert_frames``, which packs each session's
+rows of a batch into one ``frame_chunks`` row (``server.storage.chunks``);
+this measures each part in µs of process CPU per frame row
+(``time.process_time``, so the aiosqlite thread that runs the INSERT counts
+too), on a fresh temporary SQLite file per run, the server's settings
+otherwise (WAL, ``synchronous=NORMAL``).
 
 Printed per part, the median over ``--runs``:
 
-* ``of``: ``FrameRecord.of(session_id, pose, frame, ...)``.
+* ``of``: ``FrameRecord.of(session_id, pose, frame, ...)`` (from validated
+  messages; the live server builds the tuple from its wire values directly).
 * ``append``: ``FrameRecorder.append`` (no flusher running).
 * ``write 256``: the recorder flushing 256 rows at a time (a batch at the
   default ``recording_batch_size``, the normal cadence of a busy server).
 * ``write 4096``: one flush of all the rows (catch-up transactions of 4,096).
+* ``256 x 100``: as ``write 256``, with the rows of 100 sessions interleaved
+  as in a server with 100 headsets: a batch then holds about 2.6 rows of
+  each, one chunk apiece.
 * ``total``: of + append + write 256, what one recorded pose costs.
 
-Before the recorder was made cheaper (a frozen slots dataclass, ``as_row``
-dicts and an ORM ``insert(FrameRow)`` executemany) the same machine measured
-about 25–32 µs per row in total, against about 9–12 µs now (commit fbe551b
-ran both side by side).
+History on the same shared 2-core machine (medians of 7 runs; two runs of
+each, alternating, so the spread is the machine's load):
+
+===================  =======  =========  =========  ==========  =========  =========
+µs per row           of       append     write 256  write 4096  256 x 100  total
+===================  =======  =========  =========  ==========  =========  =========
+ORM insert of dicts                                                        25–32
+row per frame (1)    1.9–2.5  0.14–0.19  9.7–12.4   6.6–8.1     11.3–13.5  12.3–15.9
+chunks (2)           2.1–2.5  0.17–0.20  2.3–3.1    1.5–2.1     4.2–5.7    4.6–5.8
+===================  =======  =========  =========  ==========  =========  =========
+
+(1) One ``frames`` table row per frame, one ``executemany`` per batch
+(d5c751f, measured with this file, whose ``256 x 100`` part came with the
+chunks; the ORM insert was before fbe551b). (2) One ``frame_chunks`` row
+per session per batch, the batch one multi-row INSERT. In the overload
+check at 13,000 rows/s the row per frame peaked at a backlog of 2,700 and
+6,800 rows (ending 40 and 2,800 behind), chunks at 1,600 and 1,700 (ending
+30 and 300 behind), at 87–94 % and 79–81 % CPU.
+
+Writing is 4 to 5 times cheaper per row with one session per batch and
+about 2.5 times with 100: the cost of a batch is now mostly per chunk (a
+B-tree entry per session and the pages it dirties), so it falls with rows
+per chunk, which the recorder's batch size sets. ``of`` is the harness
+building records from pydantic messages, untouched by the change.
 
 Then the overload check, per rate in ``--rate``: rows arrive at that rate for
 ``--seconds`` through the recorder with the server's default settings
@@ -54,6 +80,8 @@ from server.storage import FrameRecorder, SessionRow, Store
 SESSION = "bench-session"
 #: Most rows the overload producer steps before letting the loop turn.
 BURST = 100
+#: Headsets whose rows are interleaved in the ``256 x 100`` part.
+SESSIONS = 100
 
 
 def inputs(n: int) -> list[tuple[PoseMessage, FrameMessage, float, bool]]:
@@ -94,22 +122,24 @@ class Path_:
 CURRENT = Path_("current", FrameRecord.of, lambda store: store, FrameRecorder)
 
 
-async def open_store(directory: Path, name: str) -> Store:
+async def open_store(directory: Path, name: str, *, sessions: int = 0) -> Store:
+    """A fresh database holding SESSION, or ``sessions`` sessions SESSION-0, SESSION-1, ..."""
     store = await Store.open(f"sqlite+aiosqlite:///{(directory / name).as_posix()}")
-    await store.insert_session(
-        SessionRow(
-            id=SESSION,
-            layout_name="paper-c",
-            layout_digest="0" * 64,
-            controller_name="arc",
-            controller_params="{}",
-            virtual_start_x=0.0,
-            virtual_start_z=0.0,
-            virtual_start_yaw=0.0,
-            started_at=datetime.now(UTC),
-            frame_count=0,
+    for session_id in [f"{SESSION}-{i}" for i in range(sessions)] if sessions else [SESSION]:
+        await store.insert_session(
+            SessionRow(
+                id=session_id,
+                layout_name="paper-c",
+                layout_digest="0" * 64,
+                controller_name="arc",
+                controller_params="{}",
+                virtual_start_x=0.0,
+                virtual_start_z=0.0,
+                virtual_start_yaw=0.0,
+                started_at=datetime.now(UTC),
+                frame_count=0,
+            )
         )
-    )
     return store
 
 
@@ -154,6 +184,27 @@ async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> di
             spent += time.process_time() - c0
         assert recorder.written == n and recorder.dropped == 0
         result["write 256"] = per_row(spent, n)
+    finally:
+        await store.close()
+
+    # A busy server's buffer: the rows of SESSIONS headsets interleaved, so a
+    # batch of 256 holds a few rows of each (one chunk per session per batch).
+    mixed = [
+        r._replace(session_id=f"{SESSION}-{i % SESSIONS}", seq=i // SESSIONS)
+        for i, r in enumerate(records)
+    ]
+    store = await open_store(directory, f"{path.name}-{run}-c.db", sessions=SESSIONS)
+    try:
+        recorder = path.recorder(path.store(store), batch_size=256, max_buffer=n)
+        spent = 0.0
+        for start in range(0, n, 256):
+            for record in mixed[start : start + 256]:
+                recorder.append(record)
+            c0 = time.process_time()
+            await recorder.flush()
+            spent += time.process_time() - c0
+        assert recorder.written == n and recorder.dropped == 0
+        result[f"256 x {SESSIONS}"] = per_row(spent, n)
     finally:
         await store.close()
     result["total"] = result["of"] + result["append"] + result["write 256"]
@@ -219,7 +270,7 @@ def main() -> None:
     parser.add_argument("--engine-us", type=float, default=50.0)
     args = parser.parse_args()
     data = inputs(args.rows)
-    parts = ("of", "append", "write 256", "write 4096", "total")
+    parts = ("of", "append", "write 256", "write 4096", f"256 x {SESSIONS}", "total")
 
     async def run_all() -> None:
         with tempfile.TemporaryDirectory(prefix="arc-rdw-bench-") as tmp:
