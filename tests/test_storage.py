@@ -216,6 +216,25 @@ def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
     stored_on(tmp_path, scenario, "s-bits")
 
 
+def test_the_sqlalchemy_path_stores_the_same(tmp_path: Path) -> None:
+    """In-memory SQLite writes through SQLAlchemy, as Postgres does, not the kept connection."""
+    rows = every_kind_of_record("s-mem")
+
+    async def scenario() -> None:
+        store = await Store.open("sqlite+aiosqlite://")
+        try:
+            await store.insert_session(session_row("s-mem"))
+            await store.insert_frames(rows)
+            got = [r async for r in store.iter_frames("s-mem")]
+            assert [bits(r) for r in got] == [bits(r) for r in rows]
+            with pytest.raises(IntegrityError):
+                await store.insert_frames(rows[:2])
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
 def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
     sessions = {name: [record(name, seq) for seq in range(40)] for name in ("s-a", "s-b", "s-c")}
     batch = [r for rows in zip(*sessions.values(), strict=True) for r in rows]  # a, b, c, a, b, ...

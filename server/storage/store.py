@@ -13,9 +13,10 @@ with real concurrent writers, takes no lock.
 
 Frame rows, the one write on the hot path, are stored as chunks (one
 database row per session per batch, the rows packed by
-:mod:`server.storage.chunks`), and the chunks skip the ORM: they go to the
-driver as one ``executemany`` of positional tuples (see :class:`_ChunkInsert`).
-On a SQLite file they skip SQLAlchemy altogether and go to an aiosqlite
+:mod:`server.storage.chunks`), and the chunks skip the ORM: on Postgres (and
+in-memory SQLite) they go to the driver as one ``executemany`` of positional
+tuples (see :class:`_ChunkInsert`). On a SQLite file they skip SQLAlchemy
+altogether and go to an aiosqlite
 connection kept for them: every call through SQLAlchemy's async adaptation
 is a round trip to aiosqlite's thread, about 60 µs of CPU on the development
 machine, and a transaction took five (cursor, execute, close, commit, and
