@@ -24,7 +24,8 @@ sending: what it leaves the server on a small machine),
 frames lost: poses whose seq no frame reached (with coalescing a frame for
 seq s answers every pose up to s), which must be 0, and headsets that failed.
 
-Run: ``python bench/server_load.py [--headsets 50,100,200] [--seconds 10] [--workers 2]``.
+Run: ``python bench/server_load.py [--headsets 50,100,200] [--seconds 10] [--workers 2]
+[--step-interval-ms 2,8]``.
 """
 
 from __future__ import annotations
@@ -242,17 +243,25 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2, help="load-generator processes")
     parser.add_argument(
         "--step-interval-ms",
-        default="2",
-        help="comma-separated step_interval_ms values to run the arc server with",
+        default="",
+        help=(
+            "comma-separated fixed intervals (ms) between batches to run the arc server "
+            "with as well (both step_interval_ms and step_interval_max_ms); by default "
+            "only its settings' defaults (2 ms, growing to 8 ms with 25 to 100 headsets)"
+        ),
     )
     args = parser.parse_args()
     counts = [int(c) for c in args.headsets.split(",")]
-    intervals = args.step_interval_ms.split(",")
+    intervals = [ms for ms in args.step_interval_ms.split(",") if ms]
     walks_ = walks(args.seconds)
     loop = "uvloop" if importlib.util.find_spec("uvloop") else "asyncio"
     runs: list[Run] = []
     with tempfile.TemporaryDirectory(prefix="arc-rdw-load-") as tmp:
-        targets = [(f"arc@{ms}ms", "arc", {"ARC_RDW_STEP_INTERVAL_MS": ms}) for ms in intervals]
+        fixed = {"ARC_RDW_STEP_INTERVAL_MS": "{}", "ARC_RDW_STEP_INTERVAL_MAX_MS": "{}"}
+        targets: list[tuple[str, str, dict[str, str]]] = [("arc", "arc", {})]
+        targets += [
+            (f"arc@{ms}ms", "arc", {k: v.format(ms) for k, v in fixed.items()}) for ms in intervals
+        ]
         for label, app, env in [*targets, ("echo", "echo", {})]:
             directory = Path(tmp) / label
             with BenchServer(directory, app=app, ws=DEFAULT_WS, loop=loop, env=env) as server:

@@ -73,7 +73,11 @@ class Services:
             registry=SessionRegistry(max_sessions=settings.max_sessions),
             recorder=recorder,
             tokens=tokens,
-            stepper=SessionStepper(min_interval_s=settings.step_interval_ms / 1000.0),
+            stepper=SessionStepper(
+                min_interval_s=settings.step_interval_ms / 1000.0,
+                max_interval_s=max(settings.step_interval_max_ms, settings.step_interval_ms)
+                / 1000.0,
+            ),
         )
 
     async def finish_session(self, entry: ActiveSession, reason: str) -> None:

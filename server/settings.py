@@ -134,9 +134,19 @@ class Settings(BaseSettings):
         ge=0.0,
         le=50.0,
         description=(
-            "Shortest time (ms) between two batched engine steps. Poses arriving "
-            "meanwhile wait for the next batch, so a busy server steps many headsets "
-            "per call; a lone headset is stepped at once."
+            "Shortest time (ms) between two batched engine steps with up to 25 headsets "
+            "connected. Poses arriving meanwhile wait for the next batch, so a busy "
+            "server steps many headsets per call; a lone headset is stepped at once."
+        ),
+    )
+    step_interval_max_ms: float = Field(
+        default=8.0,
+        ge=0.0,
+        le=50.0,
+        description=(
+            "Time (ms) between two batched engine steps with 100 headsets or more "
+            "connected (between 25 and 100 it grows linearly from step_interval_ms; "
+            "never below step_interval_ms)."
         ),
     )
     recording_flush_interval_ms: int = Field(

@@ -6,12 +6,20 @@ call rather than per user, and one more user in the same batch costs about
 hands its session to the :class:`SessionStepper`, which collects every
 session with waiting poses during one turn of the event loop and steps them
 at the start of the next with :func:`server.live.advance_sessions` (one
-batch per layout and controller). Batches are at least ``min_interval_s``
-apart (the ``step_interval_ms`` setting): poses that arrive sooner wait for
-the next batch, which bounds the fixed cost per second however many headsets
-are connected, at the price of that much latency under load. A lone headset
-at 90 Hz waits for nothing: its step runs as soon as the loop has handled
-what was already ready.
+batch per layout and controller). Batches are at least an *interval* apart:
+poses that arrive sooner wait for the next batch, which bounds the fixed cost
+per second however many headsets are connected, at the price of that much
+latency. The interval grows with the headsets connected: ``min_interval_s``
+(the ``step_interval_ms`` setting) up to :data:`SCALE_FROM` headsets, then
+linearly up to ``max_interval_s`` (``step_interval_max_ms``) at
+:data:`SCALE_TO` and beyond. Few headsets get the lowest latency; many get
+batches large enough that the engine's fixed cost per batch (about 170 µs,
+the same for one user or a hundred) stops dominating. On the 2-core
+development machine, 100 headsets at 90 Hz took about 105 µs of server CPU
+per pose with 2 ms between batches and about 92 µs with 8 ms, the
+difference between a saturated server and p99 round trips near 20 ms
+(``bench/server_load.py``). A lone headset at 90 Hz waits for nothing: its
+step runs as soon as the loop has handled what was already ready.
 
 The stepper is synchronous code on the event loop: it never awaits, so a
 slow client cannot hold up the others; each connection sends its own frame.
@@ -28,7 +36,12 @@ from typing import Protocol
 from .convert import WireFrame
 from .live import Arrival, LiveSession, advance_sessions
 
-__all__ = ["SessionStepper", "Stepped"]
+__all__ = ["SCALE_FROM", "SCALE_TO", "SessionStepper", "Stepped"]
+
+#: Headsets connected up to which batches are ``min_interval_s`` apart.
+SCALE_FROM = 25
+#: Headsets connected from which batches are ``max_interval_s`` apart.
+SCALE_TO = 100
 
 logger = logging.getLogger(__name__)
 
@@ -52,15 +65,38 @@ class Stepped(Protocol):
 class SessionStepper:
     """Collects connections with waiting poses and steps them as one batch."""
 
-    def __init__(self, *, min_interval_s: float = 0.0) -> None:
+    def __init__(self, *, min_interval_s: float = 0.0, max_interval_s: float | None = None) -> None:
+        if max_interval_s is None:
+            max_interval_s = min_interval_s
+        if not 0.0 <= min_interval_s <= max_interval_s:
+            raise ValueError(
+                "need 0 <= min_interval_s <= max_interval_s, "
+                f"got {min_interval_s} and {max_interval_s}"
+            )
         # A dict, not a set: connections are stepped in the order they asked.
         self._waiting: dict[Stepped, None] = {}
         self._scheduled = False
         self._min_interval = min_interval_s
+        self._max_interval = max_interval_s
+        self._connected: set[Stepped] = set()
         self._last_run = -math.inf
         #: Batches run and sessions stepped so far (for logs and benchmarks).
         self.batches = 0
         self.stepped = 0
+
+    def attach(self, client: Stepped) -> None:
+        """Count ``client`` as connected (it may send poses) until :meth:`detach`."""
+        self._connected.add(client)
+
+    def detach(self, client: Stepped) -> None:
+        self._connected.discard(client)
+
+    @property
+    def interval_s(self) -> float:
+        """The shortest time between two batches now, for the headsets connected."""
+        share = (len(self._connected) - SCALE_FROM) / (SCALE_TO - SCALE_FROM)
+        share = min(max(share, 0.0), 1.0)
+        return self._min_interval + share * (self._max_interval - self._min_interval)
 
     def request(self, client: Stepped) -> None:
         """Step ``client`` soon (it has poses waiting); cheap to call per pose."""
@@ -68,7 +104,7 @@ class SessionStepper:
         if not self._scheduled:
             self._scheduled = True
             loop = asyncio.get_running_loop()
-            wait = self._last_run + self._min_interval - loop.time()
+            wait = self._last_run + self.interval_s - loop.time()
             if wait > 0.0:
                 loop.call_later(wait, self._run)
             else:

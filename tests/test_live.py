@@ -16,9 +16,9 @@ from protocol.messages import (
     SessionLimits,
     UnityPose,
 )
+from server.bank import EngineBank
 from server.convert import heading_from_yaw
 from server.layouts import builtin_layout
-from server.bank import EngineBank
 from server.live import (
     Arrival,
     LiveSession,

@@ -5,12 +5,13 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Sequence
 
+import pytest
 from reference_engine import walk
 
 from server.convert import WireFrame
 from server.layouts import builtin_layout
 from server.live import Arrival, LiveSession
-from server.stepper import SessionStepper
+from server.stepper import SCALE_FROM, SCALE_TO, SessionStepper
 
 PAPER_C = builtin_layout("paper-c")
 
@@ -85,3 +86,26 @@ def test_a_failing_session_ends_alone_and_the_others_get_their_frames() -> None:
     good, broken, other = asyncio.run(scenario())
     assert [f.seq for f in good.frames] == [1] and [f.seq for f in other.frames] == [1]
     assert not broken.frames and isinstance(broken.errors[0], RuntimeError)
+
+
+def test_the_interval_grows_with_the_headsets_connected() -> None:
+    """Few headsets: the shortest wait; many: larger, cheaper batches (bounded)."""
+    stepper = SessionStepper(min_interval_s=0.002, max_interval_s=0.008)
+    clients = [Client() for _ in range(SCALE_TO + 10)]
+    seen = []
+    for count, client in enumerate(clients, start=1):
+        stepper.attach(client)
+        seen.append((count, stepper.interval_s))
+    intervals = dict(seen)
+    assert intervals[1] == intervals[SCALE_FROM] == 0.002
+    assert 0.002 < intervals[(SCALE_FROM + SCALE_TO) // 2] < 0.008
+    assert intervals[SCALE_TO] == intervals[SCALE_TO + 10] == 0.008
+    assert [i for _, i in seen] == sorted(i for _, i in seen)  # never shrinks as more join
+    for client in clients:
+        stepper.detach(client)
+    assert stepper.interval_s == 0.002
+
+
+def test_an_interval_range_upside_down_is_refused() -> None:
+    with pytest.raises(ValueError, match="min_interval_s <= max_interval_s"):
+        SessionStepper(min_interval_s=0.01, max_interval_s=0.002)
