@@ -56,7 +56,7 @@ _TOWARD_EPSILON = 1e-9
 #: Edges this close to the nearest distance (metres) tie with it (a vertex).
 _TIE_DISTANCE = 1e-9
 #: SessionEngine attributes holding per-user arrays (first axis = user):
-#: what :meth:`SessionEngine.step_together` concatenates and hands back.
+#: what :meth:`SessionEngine.take_rows` copies and :meth:`SessionEngine.put_rows` writes back.
 _ROW_STATE = (
     "_p",
     "_hp",
