@@ -8,6 +8,7 @@ import logging
 import math
 import sqlite3
 import struct
+import sys
 from collections.abc import Awaitable, Callable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -139,13 +140,10 @@ def test_recorder_caps_its_buffer(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
-def test_missing_driver_is_one_clear_error() -> None:
-    try:
-        import asyncpg  # noqa: F401
-    except ModuleNotFoundError:
-        pass
-    else:
-        pytest.skip("asyncpg is installed here")
+def test_missing_driver_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Whether or not asyncpg is installed here: None in sys.modules makes its
+    # import fail exactly as a missing package does (ModuleNotFoundError).
+    monkeypatch.setitem(sys.modules, "asyncpg", None)
     with pytest.raises(StorageError, match="pip install asyncpg"):
         require_driver("postgresql+asyncpg://arc:secret@db.example/arc")
     require_driver("sqlite+aiosqlite:///x.db")
