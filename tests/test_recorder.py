@@ -13,17 +13,15 @@ from __future__ import annotations
 import asyncio
 import logging
 import random
-from collections.abc import Awaitable, Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
 from sqlalchemy.dialects import postgresql, sqlite
-from test_storage import session_row
+from test_storage import stored_on
 
 from protocol.messages import FrameMessage, PoseMessage
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
-from server.settings import Settings
 from server.storage import FrameRecorder, Store, chunks
 from server.storage.store import _ChunkInsert
 
@@ -70,21 +68,6 @@ def exact(record: FrameRecord) -> list[tuple[str, type, str]]:
     """A record as (field, type, repr) triples: 1 == 1.0 == True would hide a change."""
     values = [getattr(record, name) for name in FRAME_RECORD_FIELDS]
     return [(name, type(v), repr(v)) for name, v in zip(FRAME_RECORD_FIELDS, values, strict=True)]
-
-
-def with_store(
-    tmp_path: Path, scenario: Callable[[Store], Awaitable[None]], *sessions: str
-) -> None:
-    async def run() -> None:
-        store = await Store.open(Settings(data_dir=tmp_path).database_url)
-        try:
-            for session_id in sessions:
-                await store.insert_session(session_row(session_id))
-            await scenario(store)
-        finally:
-            await store.close()
-
-    asyncio.run(run())
 
 
 async def stored(store: Store, session_id: str) -> list[FrameRecord]:
@@ -142,7 +125,7 @@ def test_every_field_round_trips_exactly(tmp_path: Path) -> None:
         assert [exact(r) for r in got] == [exact(r) for r in records]
         assert all(type(r) is FrameRecord for r in got)
 
-    with_store(tmp_path, scenario, "s-exact")
+    stored_on(tmp_path, scenario, "s-exact")
 
 
 def test_rows_come_back_in_seq_order_per_session(tmp_path: Path) -> None:
@@ -159,7 +142,7 @@ def test_rows_come_back_in_seq_order_per_session(tmp_path: Path) -> None:
         assert [exact(r) for r in await stored(store, "s-a")] == [exact(r) for r in a]
         assert [exact(r) for r in await stored(store, "s-b")] == [exact(r) for r in b]
 
-    with_store(tmp_path, scenario, "s-a", "s-b")
+    stored_on(tmp_path, scenario, "s-a", "s-b")
 
 
 def test_insert_frames_takes_records_tuples_and_dicts(tmp_path: Path) -> None:
@@ -172,7 +155,7 @@ def test_insert_frames_takes_records_tuples_and_dicts(tmp_path: Path) -> None:
         await store.insert_frames([])
         assert [exact(r) for r in await stored(store, "s-kinds")] == [exact(r) for r in records]
 
-    with_store(tmp_path, scenario, "s-kinds")
+    stored_on(tmp_path, scenario, "s-kinds")
 
 
 def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
@@ -192,7 +175,7 @@ def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
         assert [exact(r) for r in await stored(store, "s-full")] == [exact(r) for r in records[30:]]
 
     with caplog.at_level(logging.WARNING, logger="server.storage.recorder"):
-        with_store(tmp_path, scenario, "s-full")
+        stored_on(tmp_path, scenario, "s-full")
     lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
     # The first drop at once, the rest (within the rate limit) once caught up.
     assert lines == [
@@ -219,7 +202,7 @@ def test_a_failed_batch_is_counted_and_the_next_one_written(
         assert [r.seq for r in await stored(store, "s-fail")] == [r.seq for r in records[5:]]
 
     with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
-        with_store(tmp_path, scenario, "s-fail")
+        stored_on(tmp_path, scenario, "s-fail")
     assert "dropped a batch of 6 rows" in caplog.text
 
 
@@ -245,7 +228,7 @@ def test_a_batch_the_database_refuses_is_dropped_and_the_next_one_written(
         assert await stored(store, "s-other") == []  # the whole batch, not just the duplicate
 
     with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
-        with_store(tmp_path, scenario, "s-again", "s-other")
+        stored_on(tmp_path, scenario, "s-again", "s-other")
     assert "dropped a batch of 4 rows" in caplog.text
     assert "UNIQUE constraint failed: frame_chunks.session_id, frame_chunks.first_seq" in (
         caplog.text
@@ -289,7 +272,7 @@ def test_stop_finishes_a_write_in_progress_and_writes_everything(tmp_path: Path)
         assert [exact(r) for r in await stored(store, "s-stop")] == [exact(r) for r in records]
         await slow.close()
 
-    with_store(tmp_path, scenario, "s-stop")
+    stored_on(tmp_path, scenario, "s-stop")
 
 
 def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Path) -> None:
@@ -319,7 +302,7 @@ def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Pat
         assert (recorder.written, recorder.pending) == (250, 0)
         assert [exact(r) for r in await stored(store, "s-cadence")] == [exact(r) for r in records]
 
-    with_store(tmp_path, scenario, "s-cadence")
+    stored_on(tmp_path, scenario, "s-cadence")
 
 
 def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> None:
@@ -339,7 +322,7 @@ def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> 
         finally:
             await recorder.stop()
 
-    with_store(tmp_path, scenario, "s-quiet")
+    stored_on(tmp_path, scenario, "s-quiet")
 
 
 def test_the_chunk_format_stores_every_field() -> None:
