@@ -147,6 +147,20 @@ def per_row(seconds: float, rows: int) -> float:
     return seconds * 1e6 / rows
 
 
+async def write_in_batches(path: Path_, store: Store, records: list[Any]) -> float:
+    """µs of CPU per row to write ``records`` 256 at a time, as a busy recorder does."""
+    recorder = path.recorder(path.store(store), batch_size=256, max_buffer=len(records))
+    spent = 0.0
+    for start in range(0, len(records), 256):
+        for record in records[start : start + 256]:
+            recorder.append(record)
+        c0 = time.process_time()
+        await recorder.flush()
+        spent += time.process_time() - c0
+    assert recorder.written == len(records) and recorder.dropped == 0
+    return per_row(spent, len(records))
+
+
 async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> dict[str, float]:
     """µs of CPU per row for each part, on two fresh databases."""
     n = len(data)
@@ -174,16 +188,7 @@ async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> di
 
     store = await open_store(directory, f"{path.name}-{run}-b.db")
     try:
-        recorder = path.recorder(path.store(store), batch_size=256, max_buffer=n)
-        spent = 0.0
-        for start in range(0, n, 256):
-            for record in records[start : start + 256]:
-                recorder.append(record)
-            c0 = time.process_time()
-            await recorder.flush()
-            spent += time.process_time() - c0
-        assert recorder.written == n and recorder.dropped == 0
-        result["write 256"] = per_row(spent, n)
+        result["write 256"] = await write_in_batches(path, store, records)
     finally:
         await store.close()
 
@@ -195,16 +200,7 @@ async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> di
     ]
     store = await open_store(directory, f"{path.name}-{run}-c.db", sessions=SESSIONS)
     try:
-        recorder = path.recorder(path.store(store), batch_size=256, max_buffer=n)
-        spent = 0.0
-        for start in range(0, n, 256):
-            for record in mixed[start : start + 256]:
-                recorder.append(record)
-            c0 = time.process_time()
-            await recorder.flush()
-            spent += time.process_time() - c0
-        assert recorder.written == n and recorder.dropped == 0
-        result[f"256 x {SESSIONS}"] = per_row(spent, n)
+        result[f"256 x {SESSIONS}"] = await write_in_batches(path, store, mixed)
     finally:
         await store.close()
     result["total"] = result["of"] + result["append"] + result["write 256"]
