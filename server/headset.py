@@ -17,8 +17,11 @@
    them in one batch per layout and controller
    (:func:`~server.live.advance_sessions`): each session's engine goes
    through each of its poses in order and the frame for the newest is handed
-   back; only that frame is sent, by this connection's *send loop*, so a
-   client that reads slowly delays nobody else. A burst therefore costs one
+   back; only that frame is sent. The stepper sends it at once when the
+   socket takes it without waiting (the usual case: uvicorn buffers what the
+   kernel does not take yet); otherwise, or when notices or the session's end
+   come first, this connection's *send loop* sends it, so a client that
+   reads slowly delays nobody else. A burst therefore costs one
    frame, not a queue, and no motion is skipped. The slot holds at most
    :data:`PENDING_LIMIT` poses; beyond that (a client sending far faster than
    the server steps) the oldest are dropped, which only makes the integration
@@ -53,8 +56,9 @@ import json
 import logging
 import time
 from collections import deque
+from collections.abc import Coroutine
 from datetime import UTC, datetime
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from pydantic import ValidationError
 from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
@@ -98,6 +102,36 @@ PENDING_LIMIT = 256
 _ENDING_CLOSE_CODES = frozenset({CloseCode.NORMAL, CloseCode.MESSAGE_TOO_BIG, 1002, 1007})
 
 
+async def _finish(coro: Coroutine[Any, Any, bool], waiting_on: Any) -> bool:
+    """Finish a coroutine that was run by hand until it first waited on ``waiting_on``.
+
+    What a task does with it, as ``asyncio.eager_task_factory`` would (Python
+    3.12): wait for the future it yielded, then resume it; the coroutine reads
+    the future's outcome itself (exceptions included, so none is lost by
+    not re-raising here). Cancelling this task cancels that future,
+    which the coroutine sees as its own cancellation. A bare ``yield`` (None)
+    means "let the loop run once".
+    """
+    while True:
+        if waiting_on is None:
+            try:
+                await asyncio.sleep(0)
+            except asyncio.CancelledError as exc:
+                waiting_on = coro.throw(exc)
+                continue
+        else:
+            # As a task does on taking a yielded future (the awaiting
+            # coroutine set it); a second await of it would raise otherwise.
+            waiting_on._asyncio_future_blocking = False
+            with contextlib.suppress(BaseException):
+                await waiting_on
+        try:
+            waiting_on = coro.send(None)
+        except StopIteration as done:
+            result: bool = done.value
+            return result
+
+
 class _Closed(Exception):
     """The connection ended during the handshake (internal control flow)."""
 
@@ -117,6 +151,8 @@ class HeadsetConnection:
         self._notices: list[ErrorMessage] = []
         self._wake = asyncio.Event()
         self._send_lock = asyncio.Lock()
+        #: A frame send the stepper started that had to wait (see deliver()).
+        self._in_flight: asyncio.Task[bool] | None = None
         #: (close code or None when the client already closed, reason), once decided.
         self._end: tuple[int | None, str] | None = None
         #: Keep the session for resuming when this connection ends (a takeover).
@@ -304,6 +340,10 @@ class HeadsetConnection:
             receiver.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await receiver
+            if self._in_flight is not None:  # a frame nobody will wait for now
+                self._in_flight.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await self._in_flight
             self._stepper.detach(self)
             if self._end is None:  # cancelled from outside
                 self._decide(CloseCode.GOING_AWAY, "server shutting down")
@@ -396,9 +436,50 @@ class HeadsetConnection:
         return arrivals
 
     def deliver(self, frame: WireFrame) -> None:
+        """Send ``frame`` now if nothing else must go first; else leave it to the send loop.
+
+        Sending from here saves a task switch per frame (the send loop's
+        wake-up cost about as much as the rest of sending). The send is run
+        by hand up to its first wait; with uvicorn's WebSocket
+        implementations it finishes without one, and if it does wait (the
+        send lock is held, a flow-controlled transport) it finishes as a task,
+        and later frames queue behind it on the send lock.
+        """
         self._notices.extend(self.session.take_notices())
-        self._outbox = frame
-        self._wake.set()
+        if self._notices or self._end is not None or self._in_flight is not None:
+            self._outbox = frame
+            self._wake.set()
+            return
+        coro = self._send(frame.to_json())
+        try:
+            waiting_on = coro.send(None)
+        except StopIteration as done:
+            if not done.value:
+                self._decide(None, self._disconnect_reason())
+            return
+        except Exception:
+            logger.exception("session %s: sending a frame failed", self.session.session_id)
+            self._decide(CloseCode.INTERNAL_ERROR, "internal server error")
+            return
+        task = asyncio.get_running_loop().create_task(_finish(coro, waiting_on))
+        self._in_flight = task
+        task.add_done_callback(self._sent)
+
+    def _sent(self, task: asyncio.Task[bool]) -> None:
+        """A frame send that had to wait is over."""
+        self._in_flight = None
+        if task.cancelled():
+            return
+        exc = task.exception()
+        if exc is not None:
+            logger.error(
+                "session %s: sending a frame failed",
+                self.session.session_id,
+                exc_info=(type(exc), exc, exc.__traceback__),
+            )
+            self._decide(CloseCode.INTERNAL_ERROR, "internal server error")
+        elif not task.result():
+            self._decide(None, self._disconnect_reason())
 
     def failed(self, exc: Exception) -> None:
         logger.error(

@@ -1,0 +1,123 @@
+"""Frames sent from the stepper without a task switch (server.headset._finish).
+
+The stepper runs a frame's send coroutine by hand; when it has to wait (the
+send lock is held by an error being sent, a transport under flow control) a
+task finishes it. That task must behave exactly like a task that ran the
+coroutine from the start: same result, same exception, cancellation seen by
+the coroutine, frames in order.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+import pytest
+
+from server.headset import _finish
+
+
+def _start(coro: Any) -> asyncio.Task[bool]:
+    """Run ``coro`` by hand until it waits, as HeadsetConnection.deliver does."""
+    waiting_on = coro.send(None)
+    return asyncio.get_running_loop().create_task(_finish(coro, waiting_on))
+
+
+def test_a_send_waiting_on_the_lock_finishes_after_it_in_order() -> None:
+    async def main() -> list[str]:
+        lock = asyncio.Lock()
+        sent: list[str] = []
+
+        async def send(text: str) -> bool:
+            async with lock:
+                await asyncio.sleep(0)
+                sent.append(text)
+            return True
+
+        await lock.acquire()  # an error message being sent
+        first = _start(send("frame 1"))
+        later = asyncio.create_task(send("frame 2"))
+        await asyncio.sleep(0.01)
+        assert sent == []
+        lock.release()
+        assert await first is True
+        assert await later is True
+        return sent
+
+    assert asyncio.run(main()) == ["frame 1", "frame 2"]
+
+
+def test_the_coroutines_exception_is_the_tasks() -> None:
+    async def main() -> None:
+        gate: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+        async def send() -> bool:
+            await gate
+            raise OSError("connection reset")
+
+        task = _start(send())
+        gate.set_result(None)
+        with pytest.raises(OSError, match="reset"):
+            await task
+
+    asyncio.run(main())
+
+
+def test_an_exception_in_the_awaited_future_reaches_the_coroutine() -> None:
+    async def main() -> bool:
+        gate: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+        async def send() -> bool:
+            try:
+                await gate
+            except ConnectionError:
+                return False
+            return True
+
+        task = _start(send())
+        gate.set_exception(ConnectionError("gone"))
+        return await task
+
+    assert asyncio.run(main()) is False
+
+
+def test_cancelling_the_task_cancels_the_coroutine() -> None:
+    async def main() -> list[str]:
+        seen: list[str] = []
+        gate: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+        async def send() -> bool:
+            try:
+                await gate
+            except asyncio.CancelledError:
+                seen.append("cancelled")
+                raise
+            return True
+
+        task = _start(send())
+        await asyncio.sleep(0)
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        return seen
+
+    assert asyncio.run(main()) == ["cancelled"]
+
+
+def test_a_bare_yield_lets_the_loop_run_once() -> None:
+    async def main() -> list[str]:
+        order: list[str] = []
+
+        async def send() -> bool:
+            await asyncio.sleep(0)  # yields None
+            order.append("send")
+            return True
+
+        other = asyncio.create_task(asyncio.sleep(0, result=None))
+        other.add_done_callback(lambda _: order.append("other"))
+        task = _start(send())
+        assert await task is True
+        await other
+        return order
+
+    assert sorted(asyncio.run(main())) == ["other", "send"]
