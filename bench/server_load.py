@@ -14,7 +14,10 @@ so the controller's cost shows as a ratio. Both run as subprocesses on free
 loopback ports, with uvicorn_config's default WebSocket implementation and
 loop. The load generator is asyncio (uvloop if installed) in ``--workers``
 processes on the same machine, so on a small machine it competes with the
-server for CPU; the server's own CPU time comes from ``/proc/<pid>/stat``.
+server for CPU; to take as little as it can, it speaks WebSocket through
+``load_client.py`` (pose frames built before the run, replies read in place)
+rather than a client library. The server's own CPU time comes from
+``/proc/<pid>/stat``.
 
 Prints per run: poses sent and frames received per second, round trip
 p50/p99/max (from sending the pose a frame answers), server CPU microseconds
@@ -36,6 +39,7 @@ import contextlib
 import importlib.util
 import json
 import multiprocessing
+import os
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -43,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 from bench_server import TOKEN, BenchServer, cpu_seconds
+from load_client import connect, masked_text_frame
 
 from protocol.messages import PROTOCOL_VERSION, ClientInfo, HelloMessage, encode_message
 from server.layouts import builtin_layout
@@ -58,6 +63,7 @@ WALKS = 8
 #: Longest wait for the last frames after the last pose (s): an overloaded
 #: server works through its backlog before it answers the last pose.
 DRAIN_S = 30.0
+BYE = '{"type": "bye", "reason": "bench done"}'
 
 
 @dataclass
@@ -69,8 +75,8 @@ class HeadsetResult:
     error: str | None = None
 
 
-def walks(seconds: float) -> list[list[str]]:
-    """Pre-encoded pose messages of :data:`WALKS` simulated ARC walks in paper-c at 90 Hz."""
+def walks(seconds: float) -> list[list[bytes]]:
+    """:data:`WALKS` simulated ARC walks in paper-c at 90 Hz, as ready-to-send pose frames."""
     layout = builtin_layout("paper-c")
     walker = WalkerParams(dt=1 / RATE_HZ)
     frames = int(seconds * RATE_HZ)
@@ -78,65 +84,68 @@ def walks(seconds: float) -> list[list[str]]:
     out = []
     for spec in specs:
         poses = path_poses(layout, "arc", spec, walker=walker, max_frames=frames)
-        out.append([encode_message(p) for p in poses[:frames]])
+        out.append([masked_text_frame(encode_message(p), os.urandom(4)) for p in poses[:frames]])
     return out
 
 
 async def headset(
-    url: str, hello: str, poses: list[str], phase: float, start: float
+    url: str, hello: str, poses: list[bytes], phase: float, start: float
 ) -> HeadsetResult:
     """One headset: connect, send a pose every 1/90 s from ``start + phase``, read frames."""
-    from websockets.asyncio.client import connect
-
     result = HeadsetResult()
     sent_at = np.zeros(len(poses))
     newest = -1
     loop = asyncio.get_running_loop()
-    headers = {"Authorization": f"Bearer {TOKEN}"}
+    welcomed = loop.create_future()
+    answered = loop.create_future()  # the last pose's frame arrived
+
+    def on_text(text: str) -> None:
+        nonlocal newest
+        # A frame starts with its type and seq (the server writes its keys in
+        # a fixed order); anything else is parsed whole.
+        if text.startswith(FRAME_PREFIX):
+            seq = int(text[len(FRAME_PREFIX) : text.index(",", len(FRAME_PREFIX))])
+            result.frames += 1
+            result.round_trips.append(time.perf_counter() - sent_at[seq])
+            newest = max(newest, seq)
+            if newest == len(poses) - 1 and not answered.done():
+                answered.set_result(None)
+            return
+        message = json.loads(text)
+        if not welcomed.done():
+            welcomed.set_result(message)
+        elif message["type"] == "frame" and result.error is None:
+            result.error = f"a frame without the expected prefix: {text[:80]}"
+
     try:
-        async with connect(
-            url, additional_headers=headers, compression=None, proxy=None, ping_interval=None
-        ) as ws:
-            await ws.send(hello)
-            welcome = json.loads(await ws.recv())
+        client = await connect(url, on_text, {"Authorization": f"Bearer {TOKEN}"})
+        try:
+            client.send_frame(masked_text_frame(hello, os.urandom(4)))
+            welcome = await asyncio.wait_for(welcomed, DRAIN_S)
             if welcome["type"] != "welcome":
                 raise RuntimeError(f"refused: {welcome}")
-
-            async def receive() -> None:
-                nonlocal newest
-                async for text in ws:
-                    # A frame starts with its type and seq (the server writes
-                    # its keys in a fixed order); anything else is parsed whole.
-                    if text.startswith(FRAME_PREFIX):
-                        seq = int(text[len(FRAME_PREFIX) : text.index(",", len(FRAME_PREFIX))])
-                        result.frames += 1
-                        result.round_trips.append(time.perf_counter() - sent_at[seq])
-                        newest = max(newest, seq)
-                        if newest == len(poses) - 1:
-                            return
-                    elif json.loads(text)["type"] == "frame":
-                        raise RuntimeError(f"a frame without the expected prefix: {text[:80]}")
-
-            receiver = asyncio.create_task(receive())
             for k, pose in enumerate(poses):
                 delay = start + phase + k / RATE_HZ - loop.time()
                 if delay > 0:
                     await asyncio.sleep(delay)
+                if client.closed.done():
+                    raise RuntimeError("the server closed the connection")
                 sent_at[k] = time.perf_counter()  # uvloop's loop.time() counts whole ms
-                await ws.send(pose)
+                client.send_frame(pose)
                 result.sent += 1
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(receiver, DRAIN_S)
-            receiver.cancel()
-            await ws.send('{"type": "bye", "reason": "bench done"}')
+                await asyncio.wait_for(asyncio.shield(answered), DRAIN_S)
+            client.send_frame(masked_text_frame(BYE, os.urandom(4)))
+        finally:
+            client.close()
     except Exception as exc:  # a failed headset is reported, not fatal to the run
-        result.error = f"{type(exc).__name__}: {exc}"
+        result.error = result.error or f"{type(exc).__name__}: {exc}"
     result.lost = result.sent - (newest + 1)
     return result
 
 
 def run_share(
-    url: str, walks_: list[list[str]], indices: list[int], total: int, start: float
+    url: str, walks_: list[list[bytes]], indices: list[int], total: int, start: float
 ) -> tuple[list[HeadsetResult], float]:
     """One load-generator process: the headsets ``indices`` of ``total``, and its CPU seconds."""
     if importlib.util.find_spec("uvloop"):
@@ -213,7 +222,7 @@ class Run:
 
 def load(
     server: BenchServer,
-    walks_: list[list[str]],
+    walks_: list[list[bytes]],
     headsets: int,
     workers: int,
     seconds: float,
