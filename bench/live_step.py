@@ -4,7 +4,7 @@ What the WebSocket endpoint does for every pose besides reading and writing
 the socket: parse the pose's JSON (``parse_client_message``), admit it
 (``LiveSession.accept``), step it in a batch with every other session that
 has a pose waiting (``advance_sessions``, as ``server.stepper`` batches them)
-building the row the recorder buffers (a ``FrameRecord``, not written), and
+building the rows the recorder buffers (``FrameRows``, not written), and
 write the frame's JSON (``WireFrame.to_json``).
 
 ``--headsets`` sessions on paper-c run ARC, each fed a simulated walk at
@@ -31,7 +31,7 @@ from protocol.messages import PoseMessage, encode_message, parse_client_message
 from server.bank import EngineBank
 from server.layouts import builtin_layout
 from server.live import Arrival, LiveSession, advance_sessions
-from server.records import FrameRecord
+from server.records import FrameRows
 from server.replay import path_poses
 from server.sim.paths import WalkerParams, make_paths
 
@@ -54,7 +54,7 @@ def pose_texts(seconds: float) -> list[list[str]]:
 def run(walks: list[list[str]], headsets: int, interval_s: float) -> dict[str, float]:
     """CPU seconds per part for every pose of ``headsets`` sessions, and the pose count."""
     layout = builtin_layout("paper-c")
-    records: list[FrameRecord] = []
+    records: list[FrameRows] = []
     bank = EngineBank()  # the server's: every session's engine row
     sessions = [LiveSession(layout, sink=records.append, bank=bank) for _ in range(headsets)]
     texts = [walks[i % WALKS] for i in range(headsets)]

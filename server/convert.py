@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 import orjson
+from numpy.typing import NDArray
 
 from protocol.layout import MAX_ABS_COORDINATE
 from protocol.messages import (
@@ -45,6 +46,7 @@ from .geometry import FloatArray
 from .layouts import Pose
 
 __all__ = [
+    "WireColumns",
     "WireFrame",
     "curvature_from_wire",
     "curvature_to_wire",
@@ -61,6 +63,7 @@ __all__ = [
     "reset_status",
     "rig_from_unity",
     "rig_to_unity",
+    "wire_columns",
     "wire_frame",
     "wire_rows",
 ]
@@ -277,6 +280,8 @@ class WireFrame(NamedTuple):
 _NO_RESET_VALUES: tuple[ResetState, None, None, None] = ("none", None, None, None)
 #: Wire reset state by engine event value.
 _STATE_NAMES: tuple[ResetState, ...] = tuple(_RESET_STATES[e] for e in sorted(ResetEvent))
+#: Wire turn direction by :attr:`WireColumns.direction` code.
+_DIRECTION_NAMES: tuple[TurnDirection | None, ...] = (None, "clockwise", "counterclockwise")
 
 
 def _normalise_yaws(yaw: FloatArray) -> FloatArray:
@@ -303,44 +308,90 @@ WireRow = tuple[
 ]
 
 
-def wire_rows(frame: Frame) -> list[WireRow]:
-    """Every row of an engine :class:`~server.engine.Frame` in wire units.
+class WireColumns(NamedTuple):
+    """An engine :class:`~server.engine.Frame` in wire units, a column per field.
+
+    The :class:`WireFrame` fields from ``rig_x`` to ``alignment`` as arrays
+    (one element per user), and the reset as codes: ``reset`` is the
+    engine's ResetEvent value, which is also the index of the wire state in
+    :data:`server.records.RESET_STATES`; ``direction`` indexes
+    :data:`server.records.RESET_DIRECTIONS`. ``target_yaw`` and
+    ``progress`` hold 0.0 where there is no reset (``reset`` 0). Gains stay
+    physical/virtual on both sides; only curvature changes unit.
+    """
+
+    rig_x: FloatArray
+    rig_z: FloatArray
+    rig_yaw: FloatArray
+    virtual_x: FloatArray
+    virtual_z: FloatArray
+    virtual_yaw: FloatArray
+    translation: FloatArray
+    rotation: FloatArray
+    curvature: FloatArray
+    alignment: FloatArray
+    reset: NDArray[np.int8]
+    target_yaw: FloatArray
+    direction: NDArray[np.uint8]
+    progress: FloatArray
+
+    @property
+    def resetting(self) -> NDArray[np.bool_]:
+        """Users with a reset state other than "none"."""
+        return self.reset.astype(np.bool_)
+
+
+def wire_columns(frame: Frame) -> WireColumns:
+    """:class:`WireColumns` of an engine frame: a few numpy calls for every user at once."""
+    rig = frame.rig
+    reset = frame.reset
+    if reset.any():
+        resetting = reset != 0
+        target = np.where(resetting, _normalise_yaws(90.0 - np.degrees(frame.reset_target)), 0.0)
+        progress = np.where(resetting, np.minimum(np.maximum(frame.reset_progress, 0.0), 1.0), 0.0)
+        turn = frame.reset_direction
+        # direction_to_wire's codes: counter-clockwise 2, clockwise 1, none 0.
+        direction = np.where(turn > 0.0, 2, np.where(turn < 0.0, 1, 0)).astype(np.uint8)
+    else:
+        target = progress = np.zeros(len(reset))
+        direction = np.zeros(len(reset), dtype=np.uint8)
+    return WireColumns(
+        rig[:, 0],
+        rig[:, 1],
+        _normalise_yaws(-np.degrees(rig[:, 2])),
+        frame.virt_pos[:, 0],
+        frame.virt_pos[:, 1],
+        _normalise_yaws(90.0 - np.degrees(frame.virt_heading)),
+        frame.translation,
+        frame.rotation,
+        np.degrees(frame.curvature),
+        frame.alignment,
+        reset,
+        target,
+        direction,
+        progress,
+    )
+
+
+def wire_rows(frame: Frame | WireColumns) -> list[WireRow]:
+    """Every row of an engine frame (or of its :func:`wire_columns`) in wire units.
 
     Each row is the :class:`WireFrame` fields from ``rig_x`` to
     ``reset_progress``. Converted a column at a time, because a server builds
-    a row for every headset it steps. Gains stay physical/virtual on both
-    sides; only curvature changes unit.
+    a row for every headset it steps.
     """
-    rig = frame.rig
-    columns = zip(
-        rig[:, 0].tolist(),
-        rig[:, 1].tolist(),
-        _normalise_yaws(-np.degrees(rig[:, 2])).tolist(),
-        frame.virt_pos[:, 0].tolist(),
-        frame.virt_pos[:, 1].tolist(),
-        _normalise_yaws(90.0 - np.degrees(frame.virt_heading)).tolist(),
-        frame.translation.tolist(),
-        frame.rotation.tolist(),
-        np.degrees(frame.curvature).tolist(),
-        frame.alignment.tolist(),
-        strict=True,
-    )
-    events: list[int] = frame.reset.tolist()
+    c = frame if isinstance(frame, WireColumns) else wire_columns(frame)
+    columns = zip(*(column.tolist() for column in c[:10]), strict=True)
+    events: list[int] = c.reset.tolist()
     if not any(events):
         return [(*values, *_NO_RESET_VALUES) for values in columns]
-    targets = _normalise_yaws(90.0 - np.degrees(frame.reset_target)).tolist()
-    directions = frame.reset_direction.tolist()
-    progress = np.minimum(np.maximum(frame.reset_progress, 0.0), 1.0).tolist()
+    targets = c.target_yaw.tolist()
+    directions = [_DIRECTION_NAMES[code] for code in c.direction.tolist()]
+    progress = c.progress.tolist()
     return [
         (*values, *_NO_RESET_VALUES)
         if event == 0
-        else (
-            *values,
-            _STATE_NAMES[event],
-            targets[i],
-            direction_to_wire(directions[i]),
-            progress[i],
-        )
+        else (*values, _STATE_NAMES[event], targets[i], directions[i], progress[i])
         for i, (values, event) in enumerate(zip(columns, events, strict=True))
     ]
 

@@ -242,7 +242,7 @@ class HeadsetConnection:
                 hello,
                 stored.layout,
                 reset_tolerance=settings.reset_tolerance,
-                sink=self._services.recorder.append,
+                sink=self._services.recorder.extend,
                 bank=self._services.bank,
             )
         except SessionError as exc:

@@ -52,16 +52,18 @@ from protocol.messages import (
 from .bank import BankRow, EngineBank, Shelf
 from .controllers import controller_params, create_controller
 from .convert import (
+    WireColumns,
     WireFrame,
     initial_wire_frame,
     pose_from_unity,
     pose_to_unity,
+    wire_columns,
     wire_rows,
 )
 from .engine import EngineParams, SessionEngine
 from .errors import ArcRdwError, ControllerError
 from .layouts import Layout, Pose
-from .records import FrameRecord
+from .records import RECORD_ROW, VALUE_COLUMN, FrameRecord, FrameRows
 
 __all__ = [
     "DEFAULT_RESET_TOLERANCE",
@@ -164,9 +166,11 @@ class LiveSession:
     reset_tolerance : float
         Radians of physical turn left at which a reset counts as done.
     sink : callable, optional
-        Receives a :class:`~server.records.FrameRecord` for every pose stepped
-        (the WebSocket passes the recorder's buffer; a replay may pass
-        ``list.append``).
+        Receives the records of every pose stepped, a
+        :class:`~server.records.FrameRows` per call of :meth:`advance` (or
+        of :func:`advance_sessions`): the WebSocket passes the recorder's
+        :meth:`~server.storage.FrameRecorder.extend`; a replay may collect
+        ``rows.records()``.
 
     Raises
     ------
@@ -183,7 +187,7 @@ class LiveSession:
         virtual_start: UnityPose | None = None,
         session_id: str | None = None,
         reset_tolerance: float = DEFAULT_RESET_TOLERANCE,
-        sink: Callable[[FrameRecord], None] | None = None,
+        sink: Callable[[FrameRows], None] | None = None,
         bank: EngineBank | None = None,
     ) -> None:
         overrides = dict(params or {})
@@ -227,7 +231,7 @@ class LiveSession:
         *,
         session_id: str | None = None,
         reset_tolerance: float = DEFAULT_RESET_TOLERANCE,
-        sink: Callable[[FrameRecord], None] | None = None,
+        sink: Callable[[FrameRows], None] | None = None,
         bank: EngineBank | None = None,
     ) -> LiveSession:
         """A new session for ``hello`` on ``layout`` (the caller resolved ``hello.layout``).
@@ -442,11 +446,12 @@ def advance_sessions(
     advancing it alone. Frames come as :class:`~server.convert.WireFrame`
     (what the server sends, without building a validated message per pose);
     ``server_ms`` is the time from the start of the call to the frame's
-    being built, batch-mates included.
+    being built, batch-mates included. Each sink gets its sessions' records
+    as :class:`~server.records.FrameRows`, once every step has succeeded.
     """
     start = time.perf_counter()
     replies: list[WireFrame | None] = [None] * len(work)
-    records: list[tuple[int, Arrival, bool, WireFrame]] = []
+    recorded = _Recorded()
     for depth in range(max(len(arrivals) for _, arrivals in work)):
         groups: dict[Shelf, list[tuple[int, Arrival, bool, _Step]]] = {}
         for index, (session, arrivals) in enumerate(work):
@@ -462,7 +467,7 @@ def advance_sessions(
             if replied:
                 replies[index] = wire
             if session._sink is not None:
-                records.append((index, arrival, replied, wire))
+                recorded.add_one(session, arrival, replied, wire)
         for shelf, members in groups.items():
             steps = [m[3] for m in members]
             frame = shelf.step(
@@ -472,35 +477,107 @@ def advance_sessions(
                 dt=np.array([s.dt for s in steps]),
             )
             server_ms = _elapsed_ms(start)
-            for (index, arrival, replied, _), row in zip(members, wire_rows(frame), strict=True):
-                wire = WireFrame(arrival.pose.seq, *row, server_ms)
+            columns = wire_columns(frame)
+            for (index, arrival, replied, _), row in zip(members, wire_rows(columns), strict=True):
                 if replied:
-                    replies[index] = wire
-                if work[index][0]._sink is not None:
-                    records.append((index, arrival, replied, wire))
-    for index, arrival, replied, wire in records:
-        session = work[index][0]
-        assert session._sink is not None
-        pose = arrival.pose
-        session._sink(
-            FrameRecord(
-                session.session_id,
-                pose.seq,
-                pose.t,
-                arrival.received_at,
-                pose.x,
-                pose.z,
-                pose.yaw,
-                *wire[1:],
-                replied,
-            )
-        )
+                    replies[index] = WireFrame(arrival.pose.seq, *row, server_ms)
+            recorded.add_batch([(work[i][0], a, r) for i, a, r, _ in members], columns, server_ms)
+    recorded.deliver()
     frames: list[WireFrame] = []
     for (session, _), reply in zip(work, replies, strict=True):
         assert reply is not None, "every session gets a frame for its newest pose"
         session.frames += 1
         frames.append(reply)
     return frames
+
+
+class _Recorded:
+    """The records of one :func:`advance_sessions` call, by sink, until delivered."""
+
+    def __init__(self) -> None:
+        self._parts: dict[Callable[[FrameRows], None], list[FrameRows]] = {}
+
+    def add_one(
+        self, session: LiveSession, arrival: Arrival, replied: bool, wire: WireFrame
+    ) -> None:
+        """A frame built outside a batch (a session's first pose)."""
+        assert session._sink is not None
+        pose = arrival.pose
+        record = FrameRecord(
+            session.session_id,
+            pose.seq,
+            pose.t,
+            arrival.received_at,
+            pose.x,
+            pose.z,
+            pose.yaw,
+            *wire[1:],
+            replied,
+        )
+        self._parts.setdefault(session._sink, []).append(FrameRows.of([record]))
+
+    def add_batch(
+        self,
+        members: Sequence[tuple[LiveSession, Arrival, bool]],
+        columns: WireColumns,
+        server_ms: float,
+    ) -> None:
+        """A batch step's rows, packed column by column (no object per pose)."""
+        sinks = [session._sink for session, _, _ in members]
+        first = sinks[0]
+        if first is not None and sinks.count(first) == len(sinks):  # a server: one recorder
+            self._parts.setdefault(first, []).append(_pack(members, columns, server_ms))
+            return
+        table = _pack(members, columns, server_ms)
+        chosen: dict[Callable[[FrameRows], None], list[int]] = {}
+        for k, sink in enumerate(sinks):
+            if sink is not None:
+                chosen.setdefault(sink, []).append(k)
+        for sink, rows in chosen.items():
+            picked = np.array(rows)
+            part = FrameRows([table.sessions[k] for k in rows], table.table[picked])
+            self._parts.setdefault(sink, []).append(part)
+
+    def deliver(self) -> None:
+        for sink, parts in self._parts.items():
+            sink(FrameRows.concat(parts))
+
+
+def _pack(
+    members: Sequence[tuple[LiveSession, Arrival, bool]], columns: WireColumns, server_ms: float
+) -> FrameRows:
+    """One batch step's records as :class:`~server.records.FrameRows`."""
+    n = len(members)
+    table = np.empty(n, RECORD_ROW)
+    poses = [arrival.pose for _, arrival, _ in members]
+    table["seq"] = [pose.seq for pose in poses]
+    values = table["values"]
+    values[:, _T] = [pose.t for pose in poses]
+    values[:, _RECEIVED_AT] = [arrival.received_at for _, arrival, _ in members]
+    values[:, _POSE_X] = [pose.x for pose in poses]
+    values[:, _POSE_Z] = [pose.z for pose in poses]
+    values[:, _POSE_YAW] = [pose.yaw for pose in poses]
+    for column, field in zip(_WIRE_VALUE_COLUMNS, columns[:10], strict=True):
+        values[:, column] = field
+    values[:, _TARGET_YAW] = columns.target_yaw
+    values[:, _PROGRESS] = columns.progress
+    values[:, _SERVER_MS] = server_ms
+    table["reset_state"] = columns.reset
+    table["reset_direction"] = columns.direction
+    # replied, then the presence bits of the two optional floats (set together).
+    present = columns.resetting.astype(np.uint8) * np.uint8(0b110)
+    table["flags"] = np.array([replied for _, _, replied in members], dtype=np.uint8) | present
+    return FrameRows([session.session_id for session, _, _ in members], table)
+
+
+_T, _RECEIVED_AT, _POSE_X, _POSE_Z, _POSE_YAW = (
+    VALUE_COLUMN[name] for name in ("t", "received_at", "pose_x", "pose_z", "pose_yaw")
+)
+_TARGET_YAW, _PROGRESS, _SERVER_MS = (
+    VALUE_COLUMN[name] for name in ("reset_target_yaw", "reset_progress", "server_ms")
+)
+#: Where WireColumns' first ten fields (rig_x .. alignment) go in a record's values.
+_WIRE_VALUE_COLUMNS = [VALUE_COLUMN[name] for name in WireColumns._fields[:10]]
 
 
 def _elapsed_ms(start: float) -> float:

@@ -148,7 +148,7 @@ def test_recorder_overflow_is_logged_once_per_interval(
         store = await Store.open(make_settings(tmp_path).database_url)
         try:
             recorder = FrameRecorder(store, batch_size=5, flush_interval=60.0, max_buffer=8)
-            session = LiveSession(builtin_layout("paper-a"), sink=recorder.append)
+            session = LiveSession(builtin_layout("paper-a"), sink=recorder.extend)
             for seq in range(1000):  # no flusher running: the buffer overflows
                 session.handle_pose(PoseMessage(seq=seq, t=seq / 90, x=0.0, z=0.0, yaw=0.0))
             assert (recorder.pending, recorder.dropped) == (8, 992)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import pytest
 from reference_engine import reference_rigs, same_yaw, walk
@@ -28,13 +29,18 @@ from server.live import (
     advance_sessions,
     check_hello,
 )
-from server.records import FrameRecord
+from server.records import FrameRecord, FrameRows
 
 PAPER_A = builtin_layout("paper-a")
 
 
 def hello(**fields: object) -> HelloMessage:
     return HelloMessage.model_validate({"protocol": 1, "layout": "paper-a", **fields})
+
+
+def collect(records: list[FrameRecord]) -> Callable[[FrameRows], None]:
+    """A session sink that keeps its records as FrameRecords."""
+    return lambda rows: records.extend(rows.records())
 
 
 def assert_rig(frame: FrameMessage, rig: tuple[float, float, float]) -> None:
@@ -70,7 +76,7 @@ def test_frames_match_the_engine_driven_directly() -> None:
 def test_advance_steps_through_every_coalesced_pose() -> None:
     poses = walk(40, yaw=10.0, turn_deg_per_s=30.0)
     records: list[FrameRecord] = []
-    session = LiveSession(PAPER_A, sink=records.append)
+    session = LiveSession(PAPER_A, sink=collect(records))
     session.handle_pose(poses[0])
     for pose in poses[1:]:
         session.accept(pose)
@@ -91,7 +97,7 @@ def test_replaying_a_recording_reproduces_every_frame() -> None:
     """What a replay client does: feed a recording's poses to a fresh session."""
     start = UnityPose(x=0.3, z=-1.7, yaw=33.3)
     records: list[FrameRecord] = []
-    live = LiveSession(PAPER_A, controller="apf", virtual_start=start, sink=records.append)
+    live = LiveSession(PAPER_A, controller="apf", virtual_start=start, sink=collect(records))
     poses = walk(120, start=(0.5, 0.2), yaw=80.0, turn_deg_per_s=25.0)
     live.handle_pose(poses[0])
     for batch in (poses[1:50], poses[50:51], poses[51:]):  # some of it coalesced
@@ -268,7 +274,7 @@ def test_advancing_sessions_together_gives_each_its_own_frames_and_records() -> 
     def make(records: list[FrameRecord], i: int, bank: EngineBank | None) -> LiveSession:
         layout, controller = setups[i]
         return LiveSession(
-            builtin_layout(layout), controller=controller, sink=records.append, bank=bank
+            builtin_layout(layout), controller=controller, sink=collect(records), bank=bank
         )
 
     alone = [make(alone_records[i], i, None) for i in range(len(setups))]

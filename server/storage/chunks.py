@@ -11,7 +11,10 @@ columns of a batch are converted by numpy in a few calls and a chunk is one
 blob handed to the driver.
 
 Format 1 (:data:`FORMAT`) is a little-endian array of :data:`ROW`, one
-element per frame row, in ``seq`` order:
+element per frame row, in ``seq`` order. :data:`ROW` is
+:data:`server.records.RECORD_ROW`, the packed record a server's
+:class:`~server.records.FrameRows` hold, so a batch of them is stored as its
+bytes:
 
 * ``seq``: int64.
 * ``values``: the 18 float fields of :class:`~server.records.FrameRecord`,
@@ -24,9 +27,11 @@ element per frame row, in ``seq`` order:
   than being stored as something else.
 * ``flags``: bit 0 is ``replied``; bit 1 + i says the i-th of
   :data:`OPTIONAL_FIELDS` holds a number rather than None (its float is then
-  0.0). A mask, not NaN for None: the protocol forbids NaN in a frame, but a
-  record is written before its frame is validated for sending, so an engine
-  bug that produced NaN would be recorded as NaN, not hidden as a null.
+  0.0).
+
+The format is fixed: a change to the record's fields or to
+:data:`~server.records.RECORD_ROW` needs a new format number (an import-time
+check below refuses one without it).
 
 ``session_id`` is not repeated per row: it is the chunk's key, with the
 first and last ``seq``, the row count and the format number, which is stored
@@ -36,15 +41,22 @@ with every chunk so a later format can be read next to this one.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from itertools import chain, pairwise, repeat
-from typing import Any, Final, NamedTuple, cast
+from itertools import pairwise
+from typing import Any, Final, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from protocol.messages import ResetState, TurnDirection
-
-from ..records import FRAME_RECORD_FIELDS, FrameRecord
+from ..records import (
+    OPTIONAL_FLOATS,
+    RECORD_FLOATS,
+    RECORD_ROW,
+    RESET_DIRECTIONS,
+    RESET_STATES,
+    FrameRecord,
+    FrameRows,
+    RecordError,
+)
 
 __all__ = [
     "FLOAT_FIELDS",
@@ -59,6 +71,7 @@ __all__ = [
     "decode",
     "encode",
     "records",
+    "split",
 ]
 
 #: The chunk format this module writes (and the only one it reads so far).
@@ -66,52 +79,50 @@ FORMAT: Final = 1
 #: Most frame rows in one chunk: a session's longer run is split, so reading a
 #: recording back needs at most this many rows of one chunk in memory.
 MAX_CHUNK_ROWS: Final = 4096
-
-#: ``reset_state`` by code (the protocol's ResetState, in its order).
-RESET_STATES: Final[tuple[ResetState, ...]] = ("none", "started", "progress", "done")
-#: ``reset_direction`` by code; 0 is no direction (state "none").
-RESET_DIRECTIONS: Final[tuple[TurnDirection | None, ...]] = (
-    None,
-    "clockwise",
-    "counterclockwise",
-)
-#: Float fields that may be None, each with a presence bit in ``flags``.
-OPTIONAL_FIELDS: Final = ("reset_target_yaw", "reset_progress")
-_NOT_FLOATS = ("session_id", "seq", "reset_state", "reset_direction", "replied")
 #: The record's float fields in record order: the columns of ``values``.
-FLOAT_FIELDS: Final = tuple(name for name in FRAME_RECORD_FIELDS if name not in _NOT_FLOATS)
-#: Float fields that are never None.
-_REQUIRED_FLOATS = tuple(name for name in FLOAT_FIELDS if name not in OPTIONAL_FIELDS)
-
+FLOAT_FIELDS: Final = RECORD_FLOATS
+#: Float fields that may be None, each with a presence bit in ``flags``.
+OPTIONAL_FIELDS: Final = OPTIONAL_FLOATS
 #: One frame row of a format-1 chunk (155 bytes, packed, little-endian).
-ROW: Final = np.dtype(
+ROW: Final = RECORD_ROW
+
+_FORMAT_1 = np.dtype(
     [
         ("seq", "<i8"),
-        ("values", "<f8", (len(FLOAT_FIELDS),)),
+        ("values", "<f8", (18,)),
         ("reset_state", "u1"),
         ("reset_direction", "u1"),
         ("flags", "u1"),
     ]
 )
-_REPLIED = 1
-
-_STATE_CODES: dict[object, int] = {name: code for code, name in enumerate(RESET_STATES)}
-_DIRECTION_CODES: dict[object, int] = {name: code for code, name in enumerate(RESET_DIRECTIONS)}
-_STATE_NAMES = np.array(RESET_STATES, dtype=object)
-_DIRECTION_NAMES = np.array(RESET_DIRECTIONS, dtype=object)
-
-_INDEX = {name: i for i, name in enumerate(FRAME_RECORD_FIELDS)}
-_SESSION, _SEQ, _STATE, _DIRECTION, _REPLIED_FIELD = (_INDEX[name] for name in _NOT_FLOATS)
-_REQUIRED_INDEX = [_INDEX[name] for name in _REQUIRED_FLOATS]
-_OPTIONAL_INDEX = [_INDEX[name] for name in OPTIONAL_FIELDS]
-#: Where each float field's column sits in ``values``.
-_REQUIRED_COLUMNS = [FLOAT_FIELDS.index(name) for name in _REQUIRED_FLOATS]
-_OPTIONAL_COLUMNS = [FLOAT_FIELDS.index(name) for name in OPTIONAL_FIELDS]
-
-if {*_NOT_FLOATS, *FLOAT_FIELDS} != set(FRAME_RECORD_FIELDS) or len(FRAME_RECORD_FIELDS) != len(
-    _NOT_FLOATS
-) + len(FLOAT_FIELDS):  # pragma: no cover - a FrameRecord change must come with a new format
-    raise RuntimeError("FrameRecord's fields changed; give the chunk format a new version")
+if (
+    ROW != _FORMAT_1
+    or RESET_STATES != ("none", "started", "progress", "done")
+    or RESET_DIRECTIONS != (None, "clockwise", "counterclockwise")
+    or OPTIONAL_FIELDS != ("reset_target_yaw", "reset_progress")
+    or FLOAT_FIELDS
+    != (
+        "t",
+        "received_at",
+        "pose_x",
+        "pose_z",
+        "pose_yaw",
+        "rig_x",
+        "rig_z",
+        "rig_yaw",
+        "virtual_x",
+        "virtual_z",
+        "virtual_yaw",
+        "translation",
+        "rotation",
+        "curvature",
+        "alignment",
+        "reset_target_yaw",
+        "reset_progress",
+        "server_ms",
+    )
+):  # pragma: no cover - a record change must come with a new format
+    raise RuntimeError("the packed record changed; give the chunk format a new version")
 
 
 class ChunkError(ValueError):
@@ -129,8 +140,8 @@ class Chunk(NamedTuple):
     data: bytes
 
 
-def encode(rows: Sequence[Sequence[Any]]) -> list[Chunk]:
-    """``rows`` (records, or tuples in FRAME_RECORD_FIELDS order) as chunks.
+def encode(rows: Sequence[Sequence[Any]] | FrameRows) -> list[Chunk]:
+    """``rows`` (records, tuples in FRAME_RECORD_FIELDS order, or FrameRows) as chunks.
 
     One chunk per session (of at most :data:`MAX_CHUNK_ROWS` rows; a longer
     run is split), sessions in order of first appearance, each chunk's rows
@@ -151,87 +162,22 @@ def encode(rows: Sequence[Sequence[Any]]) -> list[Chunk]:
     >>> [x.seq for x in records("s", decode(chunk.encoding, chunk.row_count, chunk.data))]
     [5, 7]
     """
-    n = len(rows)
-    if n == 0:
-        return []
-    try:
-        columns = list(zip(*rows, strict=True))
-    except ValueError:
-        raise ChunkError("frame rows of different lengths") from None
-    if len(columns) != len(FRAME_RECORD_FIELDS):
-        raise ChunkError(f"a frame row has {len(columns)} values, not {len(FRAME_RECORD_FIELDS)}")
-
-    table = np.empty(n, ROW)
-    seq = np.asarray(columns[_SEQ])
-    if seq.dtype.kind != "i":  # floats, bools, or ints beyond int64
-        raise ChunkError(f"seq must be an int within int64, got {seq.dtype} values")
-    table["seq"] = seq
-    values = table["values"]
-    values[:, _REQUIRED_COLUMNS] = _floats([columns[i] for i in _REQUIRED_INDEX]).T
-    flags = _bools(columns[_REPLIED_FIELD])
-    for bit, (index, column) in enumerate(zip(_OPTIONAL_INDEX, _OPTIONAL_COLUMNS, strict=True)):
-        present, numbers = _optional_floats(columns[index])
-        values[:, column] = numbers
-        flags |= present.astype(np.uint8) << (bit + 1)
-    table["flags"] = flags
-    table["reset_state"] = _codes(columns[_STATE], _STATE_CODES, "reset_state")
-    table["reset_direction"] = _codes(columns[_DIRECTION], _DIRECTION_CODES, "reset_direction")
-    return _split(columns[_SESSION], table)
-
-
-def _floats(columns: list[tuple[Any, ...]]) -> NDArray[np.float64]:
-    """Columns that must all be numbers as a (k, n) float64 array."""
-    n = len(columns[0])
-    # fromiter over the chained columns: no shape discovery, a fifth cheaper
-    # than np.array of the tuples.
-    block = np.fromiter(chain.from_iterable(columns), "<f8", count=len(columns) * n)
-    if np.isnan(block).any():
-        # numpy turns None into NaN: tell a real NaN (kept) from a None (refused).
-        for name, column in zip(_REQUIRED_FLOATS, columns, strict=True):
-            if None in column:
-                raise ChunkError(f"{name} is None; it must be a number")
-    return block.reshape(len(columns), n)
-
-
-def _optional_floats(column: tuple[Any, ...]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
-    """A column of numbers or None: which rows hold a number, and the numbers (0.0 for None)."""
-    n = len(column)
-    missing = column.count(None)
-    if missing == n:
-        return np.zeros(n, dtype=bool), np.zeros(n)
-    numbers = np.array(column, dtype="<f8")  # None becomes NaN
-    if missing == 0:
-        return np.ones(n, dtype=bool), numbers
-    absent = np.isnan(numbers)
-    if int(absent.sum()) != missing:  # NaN values too: ask each value
-        absent = np.array([value is None for value in column])
-    numbers[absent] = 0.0
-    return ~absent, numbers
-
-
-def _bools(column: tuple[Any, ...]) -> NDArray[np.uint8]:
-    flags = np.asarray(column)
-    if flags.dtype != np.bool_:
-        raise ChunkError(f"replied must be a bool, got {flags.dtype} values")
-    return flags.astype(np.uint8)
-
-
-def _codes(column: tuple[Any, ...], codes: dict[object, int], name: str) -> NDArray[np.uint8]:
-    try:
-        return np.fromiter(map(codes.__getitem__, column), np.uint8, count=len(column))
-    except (KeyError, TypeError):
-        pass
-    for value in column:
+    if not isinstance(rows, FrameRows):
         try:
-            codes[value]
-        except (KeyError, TypeError):
-            known = ", ".join(map(repr, codes))
-            raise ChunkError(f"{name} {value!r} is not one of {known}") from None
-    raise AssertionError("unreachable")  # pragma: no cover
+            rows = FrameRows.of(rows)
+        except RecordError as exc:
+            raise ChunkError(str(exc)) from None
+    if len(rows) == 0:
+        return []
+    return split(rows.sessions, rows.table)
 
 
-def _split(sessions: tuple[Any, ...], table: NDArray[Any]) -> list[Chunk]:
-    """``table`` (in arrival order) as chunks: grouped by session, sorted by seq."""
+def split(sessions: Sequence[str], table: NDArray[Any]) -> list[Chunk]:
+    """Rows of :data:`ROW` (``table``, in any order) and their sessions as chunks.
+
+    Grouped by session in order of first appearance, sorted by seq; raises
+    :class:`ChunkError` for a seq given twice for a session.
+    """
     n = len(sessions)
     first = sessions[0]
     if sessions.count(first) == n:  # the usual batch of a quiet server: one session
@@ -249,9 +195,6 @@ def _split(sessions: tuple[Any, ...], table: NDArray[Any]) -> list[Chunk]:
         table = table[order]
         keys = keys[order]
         starts = [0, *(np.flatnonzero(keys[1:] != keys[:-1]) + 1).tolist()]
-    for name in names:
-        if type(name) is not str:
-            raise ChunkError(f"session_id must be a str, got {name!r}")
     seq = table["seq"]
     if n > 1:
         same = seq[1:] == seq[:-1]
@@ -297,28 +240,7 @@ def decode(encoding: int, row_count: int, data: bytes | memoryview) -> NDArray[A
 
 def records(session_id: str, table: NDArray[Any]) -> list[FrameRecord]:
     """Rows of :data:`ROW` as the :class:`FrameRecord` instances they were made from."""
-    if len(table) == 0:
-        return []
-    floats = table["values"].T.tolist()
-    flags = table["flags"]
-    for bit, column in enumerate(_OPTIONAL_COLUMNS):
-        present = flags & (2 << bit)
-        if not present.all():
-            numbers = np.array(floats[column], dtype=object)
-            numbers[present == 0] = None
-            floats[column] = numbers.tolist()
     try:
-        states = _STATE_NAMES[table["reset_state"]].tolist()
-        directions = _DIRECTION_NAMES[table["reset_direction"]].tolist()
-    except IndexError:
+        return FrameRows([session_id] * len(table), table).records()
+    except RecordError:  # the one thing a well-sized table can hold wrong
         raise ChunkError("a frame chunk holds an unknown reset code") from None
-    columns: list[Any] = [None] * len(FRAME_RECORD_FIELDS)
-    columns[_SESSION] = [session_id] * len(table)
-    columns[_SEQ] = table["seq"].tolist()
-    for name, values in zip(FLOAT_FIELDS, floats, strict=True):
-        columns[_INDEX[name]] = values
-    columns[_STATE] = states
-    columns[_DIRECTION] = directions
-    columns[_REPLIED_FIELD] = (flags & _REPLIED).astype(bool).tolist()
-    rows = zip(*columns, strict=True)
-    return cast(list[FrameRecord], list(map(tuple.__new__, repeat(FrameRecord), rows)))

@@ -1,7 +1,10 @@
 """Writing frame rows in batches, off the hot path.
 
-The WebSocket endpoint calls :meth:`FrameRecorder.append` for every stepped
-pose; that only appends to an in-memory buffer. A background task writes the
+The WebSocket endpoint hands :meth:`FrameRecorder.extend` the rows of every
+batch of stepped poses (:class:`~server.records.FrameRows`, one row per
+pose; :meth:`FrameRecorder.append` takes a single
+:class:`~server.records.FrameRecord`); that only appends to an in-memory
+buffer. A background task writes the
 buffer, one :meth:`~server.storage.Store.insert_frames` transaction per batch
 (a chunk per session in it), whenever ``batch_size`` rows are waiting
 (leaving a partial batch for later), and everything once ``flush_interval``
@@ -19,8 +22,9 @@ write in progress finish instead of cancelling it.
 
 Memory bound: at most ``max_buffer`` rows wait in memory (plus the batch being
 written, and its packed chunks at 155 bytes a row). A row is a
-:class:`~server.records.FrameRecord`, about 0.7 kB with its values, so the
-default 100,000 rows is some 70 MB, ten seconds of a server taking 10,000
+packed row of :class:`~server.records.FrameRows`, 155 bytes plus a reference to
+its session id (a single :class:`~server.records.FrameRecord` is about
+0.7 kB), so the default 100,000 rows is some 16 MB, ten seconds of a server taking 10,000
 poses a second. A server that steps poses can also write
 them: writing a row costs a fraction of stepping it (``bench/recorder.py``),
 so the buffer fills when the database stalls (a full or hung disk, a lost
@@ -42,7 +46,7 @@ import math
 import time
 from collections import deque
 
-from ..records import FrameRecord
+from ..records import FrameRecord, FrameRows
 from .store import Store
 
 __all__ = ["CATCH_UP_ROWS", "FrameRecorder"]
@@ -56,7 +60,7 @@ _DROP_LOG_INTERVAL_S = 5.0
 
 
 class FrameRecorder:
-    """Buffers :class:`~server.records.FrameRecord` rows and writes them in batches."""
+    """Buffers frame rows (records, and packed batches of them) and writes them in batches."""
 
     def __init__(
         self,
@@ -71,7 +75,9 @@ class FrameRecorder:
         self._interval = flush_interval
         #: Most rows held in memory (never less than one batch).
         self.max_buffer = max(max_buffer, batch_size)
-        self._buffer: deque[FrameRecord] = deque()
+        #: Rows in arrival order: single records and a server's packed batches.
+        self._buffer: deque[FrameRecord | FrameRows] = deque()
+        self._pending = 0
         self._wake = asyncio.Event()
         self._lock = asyncio.Lock()
         self._task: asyncio.Task[None] | None = None
@@ -85,21 +91,45 @@ class FrameRecorder:
     @property
     def pending(self) -> int:
         """Rows waiting in memory."""
-        return len(self._buffer)
+        return self._pending
 
     def append(self, record: FrameRecord) -> None:
         """Queue one row (never blocks, never touches the database)."""
-        buffer = self._buffer
-        if len(buffer) >= self.max_buffer:
-            buffer.popleft()
-            self._dropped_oldest()
-        buffer.append(record)
-        if len(buffer) >= self._batch_size:
+        self._push(record, 1)
+
+    def extend(self, rows: FrameRows) -> None:
+        """Queue ``rows`` (a server's batch of stepped poses); like :meth:`append` each."""
+        if len(rows):
+            self._push(rows, len(rows))
+
+    def _push(self, piece: FrameRecord | FrameRows, n: int) -> None:
+        self._buffer.append(piece)
+        self._pending += n
+        if self._pending > self.max_buffer:
+            self._drop_oldest(self._pending - self.max_buffer)
+        if self._pending >= self._batch_size:
             self._wake.set()
 
-    def _dropped_oldest(self) -> None:
-        self.dropped += 1
-        self._unlogged_drops += 1
+    def _take(self, n: int) -> list[FrameRecord | FrameRows]:
+        """The oldest ``n`` rows (fewer if fewer wait), out of the buffer."""
+        buffer = self._buffer
+        taken: list[FrameRecord | FrameRows] = []
+        while n > 0 and buffer:
+            piece = buffer.popleft()
+            size = len(piece) if isinstance(piece, FrameRows) else 1
+            if size > n:
+                assert isinstance(piece, FrameRows)
+                buffer.appendleft(piece[n:])
+                piece, size = piece[:n], n
+            taken.append(piece)
+            self._pending -= size
+            n -= size
+        return taken
+
+    def _drop_oldest(self, n: int) -> None:
+        self._take(n)
+        self.dropped += n
+        self._unlogged_drops += n
         now = time.monotonic()
         # At most one line per interval: a line per dropped row would add work
         # to a server that is already behind (a soak logged 51,000).
@@ -150,26 +180,29 @@ class FrameRecorder:
         server cost a transaction per few rows.
         """
         async with self._lock:
-            buffer = self._buffer
-            popleft = buffer.popleft
-            owed = len(buffer) if everything else 0
-            while buffer and (owed > 0 or len(buffer) >= self._batch_size):
+            owed = self._pending if everything else 0
+            while self._pending and (owed > 0 or self._pending >= self._batch_size):
                 # Behind (more than a batch waiting): write up to CATCH_UP_ROWS in
                 # one transaction. A write's cost on a busy server is mostly its
                 # round trips through the event loop, not its rows, so fixed
                 # batches fell behind under load (a soak of 20 headsets at 90 Hz
                 # on two cores dropped 5 % of its rows) while larger ones keep up.
-                batch = [popleft() for _ in range(min(len(buffer), CATCH_UP_ROWS))]
-                owed -= len(batch)
+                pieces = self._take(CATCH_UP_ROWS)
+                packed = [p for p in pieces if isinstance(p, FrameRows)]
+                singles = [p for p in pieces if not isinstance(p, FrameRows)]
+                count = len(singles) + sum(map(len, packed))
+                owed -= count
                 try:
-                    await self._store.insert_frames(batch)
+                    if singles:
+                        packed.append(FrameRows.of(singles))
+                    await self._store.insert_frames(FrameRows.concat(packed))
                 except Exception:
                     # A failed batch must not wedge the recorder or retry forever.
-                    self.dropped += len(batch)
-                    logger.exception("frame recorder: dropped a batch of %d rows", len(batch))
+                    self.dropped += count
+                    logger.exception("frame recorder: dropped a batch of %d rows", count)
                 else:
-                    self.written += len(batch)
-            if self._unlogged_drops and len(buffer) < self._batch_size:
+                    self.written += count
+            if self._unlogged_drops and self._pending < self._batch_size:
                 # Caught up after an overflow: report the drops not logged yet.
                 self._log_drops(time.monotonic())
 

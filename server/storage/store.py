@@ -44,7 +44,7 @@ from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, AsyncSession, async_sessionmaker
 
 from ..errors import ArcRdwError
-from ..records import FRAME_RECORD_FIELDS, FrameRecord
+from ..records import FRAME_RECORD_FIELDS, FrameRecord, FrameRows
 from .chunks import Chunk, decode, encode, records
 from .database import create_database, sqlite_path
 from .models import FrameChunkRow, LayoutRow, SessionRow
@@ -249,11 +249,16 @@ class Store:
 
     # -------------------------------------------------------------- frames
     async def insert_frames(
-        self, rows: Sequence[FrameRecord] | Sequence[Sequence[Any]] | Sequence[Mapping[str, Any]]
+        self,
+        rows: FrameRows
+        | Sequence[FrameRecord]
+        | Sequence[Sequence[Any]]
+        | Sequence[Mapping[str, Any]],
     ) -> None:
         """Insert frame rows in one transaction: a chunk per session, one ``executemany``.
 
-        ``rows`` are :class:`FrameRecord` instances (or tuples of the same
+        ``rows`` are :class:`~server.records.FrameRows` (what a server
+        records), :class:`FrameRecord` instances (or tuples of the same
         values in :data:`FRAME_RECORD_FIELDS` order), or all mappings of
         field name to value (``FrameRecord.as_row()``); they may mix
         sessions. Each session's rows become one chunk (several past
@@ -265,9 +270,9 @@ class Store:
         session and first seq are stored already, or whose session does not
         exist.
         """
-        if not rows:
+        if not len(rows):
             return
-        if isinstance(rows[0], Mapping):
+        if not isinstance(rows, FrameRows) and isinstance(rows[0], Mapping):
             mappings: Sequence[Mapping[str, Any]] = rows  # type: ignore[assignment]
             rows = [_from_mapping(row) for row in mappings]
         chunks = encode(rows)  # type: ignore[arg-type]
