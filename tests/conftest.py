@@ -12,6 +12,13 @@ start their own :class:`server_process.ServerProcess`.
 ``app_client`` is a TestClient over ``create_app`` (lifespan run) for fast
 REST and WebSocket edge cases. Every server and client here uses
 ``TEST_TOKEN``; the auth tests leave it out on purpose.
+
+``postgres_server`` (session-scoped, started by the first test that asks for
+it) is a throwaway PostgreSQL cluster (:mod:`postgres_server`);
+``postgres_url`` is an empty database on it, one per test, and
+``database_url`` runs a test twice, on an empty SQLite file and on an empty
+Postgres database. Without the Postgres server binaries those tests fail,
+they are not skipped: ``scripts/test`` installs them.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pytest
+from postgres_server import PostgresServer
 from server_process import TEST_TOKEN, ServerProcess, auth_headers
 
 from server.app import create_app
@@ -52,6 +60,28 @@ def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 def live_ws_url(live_server: str) -> str:
     """The shared live server's session WebSocket URL."""
     return live_server.replace("http://", "ws://", 1) + "/v1/session"
+
+
+@pytest.fixture(scope="session")
+def postgres_server() -> Iterator[PostgresServer]:
+    """A PostgreSQL cluster for the whole run, stopped and deleted at its end."""
+    with PostgresServer() as server:
+        yield server
+
+
+@pytest.fixture
+def postgres_url(postgres_server: PostgresServer) -> str:
+    """The ``postgresql+asyncpg://`` URL of an empty database of its own."""
+    return postgres_server.create_database()
+
+
+@pytest.fixture(params=["sqlite", "postgres"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """An empty database: a SQLite file in ``tmp_path``, then a Postgres database."""
+    if request.param == "sqlite":
+        return Settings(data_dir=tmp_path).database_url
+    server: PostgresServer = request.getfixturevalue("postgres_server")
+    return server.create_database()
 
 
 def make_settings(tmp_path: Path, **overrides: Any) -> Settings:
