@@ -5,7 +5,8 @@ into ``Store.insert_frames`` and comes back from ``Store.iter_frames``; these
 tests hold the observable contract: every field round-trips exactly (value
 and type, None and bool included), rows come back in ``seq`` order per
 session, an overflowing buffer drops the oldest rows and says so, and
-stopping the recorder writes everything, even mid-write.
+stopping the recorder writes everything, even mid-write. Tests taking
+``database_url`` run on SQLite and on Postgres.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import asyncio
 import logging
 import random
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -109,7 +109,7 @@ def test_frame_record_api() -> None:
         record.seq = 4  # type: ignore[misc]
 
 
-def test_every_field_round_trips_exactly(tmp_path: Path) -> None:
+def test_every_field_round_trips_exactly(database_url: str) -> None:
     records = varied_records("s-exact", 600)
     assert {r.replied for r in records} == {True, False}
     assert any(r.reset_progress is None for r in records)
@@ -125,10 +125,10 @@ def test_every_field_round_trips_exactly(tmp_path: Path) -> None:
         assert [exact(r) for r in got] == [exact(r) for r in records]
         assert all(type(r) is FrameRecord for r in got)
 
-    stored_on(tmp_path, scenario, "s-exact")
+    stored_on(database_url, scenario, "s-exact")
 
 
-def test_rows_come_back_in_seq_order_per_session(tmp_path: Path) -> None:
+def test_rows_come_back_in_seq_order_per_session(database_url: str) -> None:
     a = varied_records("s-a", 300, seed=2)
     b = varied_records("s-b", 200, seed=3)
     arrivals = a + b
@@ -142,10 +142,10 @@ def test_rows_come_back_in_seq_order_per_session(tmp_path: Path) -> None:
         assert [exact(r) for r in await stored(store, "s-a")] == [exact(r) for r in a]
         assert [exact(r) for r in await stored(store, "s-b")] == [exact(r) for r in b]
 
-    stored_on(tmp_path, scenario, "s-a", "s-b")
+    stored_on(database_url, scenario, "s-a", "s-b")
 
 
-def test_insert_frames_takes_records_tuples_and_dicts(tmp_path: Path) -> None:
+def test_insert_frames_takes_records_tuples_and_dicts(database_url: str) -> None:
     records = varied_records("s-kinds", 30, seed=5)
 
     async def scenario(store: Store) -> None:
@@ -155,11 +155,11 @@ def test_insert_frames_takes_records_tuples_and_dicts(tmp_path: Path) -> None:
         await store.insert_frames([])
         assert [exact(r) for r in await stored(store, "s-kinds")] == [exact(r) for r in records]
 
-    stored_on(tmp_path, scenario, "s-kinds")
+    stored_on(database_url, scenario, "s-kinds")
 
 
 def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
+    database_url: str, caplog: pytest.LogCaptureFixture
 ) -> None:
     records = varied_records("s-full", 50, seed=6)
 
@@ -175,7 +175,7 @@ def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
         assert [exact(r) for r in await stored(store, "s-full")] == [exact(r) for r in records[30:]]
 
     with caplog.at_level(logging.WARNING, logger="server.storage.recorder"):
-        stored_on(tmp_path, scenario, "s-full")
+        stored_on(database_url, scenario, "s-full")
     lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
     # The first drop at once, the rest (within the rate limit) once caught up.
     assert lines == [
@@ -185,7 +185,7 @@ def test_a_full_buffer_drops_the_oldest_rows_counts_and_logs_them(
 
 
 def test_a_failed_batch_is_counted_and_the_next_one_written(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
+    database_url: str, caplog: pytest.LogCaptureFixture
 ) -> None:
     records = varied_records("s-fail", 10, seed=7)
 
@@ -202,12 +202,12 @@ def test_a_failed_batch_is_counted_and_the_next_one_written(
         assert [r.seq for r in await stored(store, "s-fail")] == [r.seq for r in records[5:]]
 
     with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
-        stored_on(tmp_path, scenario, "s-fail")
+        stored_on(database_url, scenario, "s-fail")
     assert "dropped a batch of 6 rows" in caplog.text
 
 
 def test_a_batch_the_database_refuses_is_dropped_and_the_next_one_written(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
+    database_url: str, caplog: pytest.LogCaptureFixture
 ) -> None:
     """Rows written already (same session and first seq: the chunk's key) fail the batch."""
     records = varied_records("s-again", 12, seed=11)
@@ -228,11 +228,13 @@ def test_a_batch_the_database_refuses_is_dropped_and_the_next_one_written(
         assert await stored(store, "s-other") == []  # the whole batch, not just the duplicate
 
     with caplog.at_level(logging.ERROR, logger="server.storage.recorder"):
-        stored_on(tmp_path, scenario, "s-again", "s-other")
+        stored_on(database_url, scenario, "s-again", "s-other")
     assert "dropped a batch of 4 rows" in caplog.text
-    assert "UNIQUE constraint failed: frame_chunks.session_id, frame_chunks.first_seq" in (
-        caplog.text
-    )
+    if database_url.startswith("sqlite"):
+        refusal = "UNIQUE constraint failed: frame_chunks.session_id, frame_chunks.first_seq"
+    else:
+        refusal = 'duplicate key value violates unique constraint "frame_chunks_pkey"'
+    assert refusal in caplog.text
 
 
 class SlowStore(Store):
@@ -251,7 +253,7 @@ class SlowStore(Store):
         self.batches.append(len(rows))
 
 
-def test_stop_finishes_a_write_in_progress_and_writes_everything(tmp_path: Path) -> None:
+def test_stop_finishes_a_write_in_progress_and_writes_everything(database_url: str) -> None:
     records = varied_records("s-stop", 700, seed=8)
 
     async def scenario(store: Store) -> None:
@@ -272,10 +274,10 @@ def test_stop_finishes_a_write_in_progress_and_writes_everything(tmp_path: Path)
         assert [exact(r) for r in await stored(store, "s-stop")] == [exact(r) for r in records]
         await slow.close()
 
-    stored_on(tmp_path, scenario, "s-stop")
+    stored_on(database_url, scenario, "s-stop")
 
 
-def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Path) -> None:
+def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(database_url: str) -> None:
     """Rows trickling in while it writes do not make it write a few rows at a time,
     and fewer than a batch stays in memory (the crash-loss bound)."""
     records = varied_records("s-cadence", 250, seed=9)
@@ -302,10 +304,10 @@ def test_the_flusher_writes_whole_batches_and_leaves_less_than_one(tmp_path: Pat
         assert (recorder.written, recorder.pending) == (250, 0)
         assert [exact(r) for r in await stored(store, "s-cadence")] == [exact(r) for r in records]
 
-    stored_on(tmp_path, scenario, "s-cadence")
+    stored_on(database_url, scenario, "s-cadence")
 
 
-def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> None:
+def test_a_partial_batch_is_written_after_the_flush_interval(database_url: str) -> None:
     records = varied_records("s-quiet", 30, seed=10)
 
     async def scenario(store: Store) -> None:
@@ -322,7 +324,7 @@ def test_a_partial_batch_is_written_after_the_flush_interval(tmp_path: Path) -> 
         finally:
             await recorder.stop()
 
-    stored_on(tmp_path, scenario, "s-quiet")
+    stored_on(database_url, scenario, "s-quiet")
 
 
 def test_the_chunk_format_stores_every_field() -> None:

@@ -1,4 +1,8 @@
-"""Settings and storage: URLs, SQLite's WAL mode, the tables, recordings stored as chunks."""
+"""Settings and storage: URLs, SQLite's WAL mode, the tables, recordings stored as chunks.
+
+Tests taking ``database_url`` run twice: on a SQLite file and on a real
+Postgres database (``tests/postgres_server.py``).
+"""
 
 from __future__ import annotations
 
@@ -11,16 +15,26 @@ import struct
 import sys
 from collections.abc import Awaitable, Callable
 from datetime import UTC, datetime
+from itertools import chain
 from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
-from sqlalchemy import text
+from sqlalchemy import inspect, make_url, text
 from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import create_async_engine
 
 from server.records import FrameRecord
 from server.settings import Settings
-from server.storage import FrameRecorder, SessionRow, StorageError, Store, chunks, require_driver
+from server.storage import (
+    FrameRecorder,
+    SessionRow,
+    StorageError,
+    Store,
+    chunks,
+    require_driver,
+    sqlite_path,
+)
 from server.storage import store as store_module
 
 
@@ -91,13 +105,23 @@ def session_row(session_id: str) -> SessionRow:
     )
 
 
-def test_store_round_trip_and_batched_recorder(tmp_path: Path) -> None:
+def test_sqlite_is_opened_in_wal_mode(tmp_path: Path) -> None:
     async def scenario() -> None:
         store = await Store.open(Settings(data_dir=tmp_path).database_url)
         try:
             async with store.engine.connect() as connection:
                 mode = (await connection.execute(text("PRAGMA journal_mode"))).scalar()
             assert mode == "wal"
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def test_store_round_trip_and_batched_recorder(database_url: str) -> None:
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
             await store.insert_session(session_row("s-1"))
             recorder = FrameRecorder(store, batch_size=10, flush_interval=60.0)
             recorder.start()
@@ -123,9 +147,9 @@ def test_store_round_trip_and_batched_recorder(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
-def test_recorder_caps_its_buffer(tmp_path: Path) -> None:
+def test_recorder_caps_its_buffer(database_url: str) -> None:
     async def scenario() -> None:
-        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        store = await Store.open(database_url)
         try:
             await store.insert_session(session_row("s-2"))
             recorder = FrameRecorder(store, batch_size=5, flush_interval=60.0, max_buffer=8)
@@ -150,11 +174,13 @@ def test_missing_driver_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> N
 
 
 # ------------------------------------------------------------- recordings
-def stored_on(tmp_path: Path, scenario: Callable[[Store], Awaitable[None]], *sessions: str) -> None:
-    """Run ``scenario`` on a Store over a real SQLite file holding ``sessions``."""
+def stored_on(
+    database_url: str, scenario: Callable[[Store], Awaitable[None]], *sessions: str
+) -> None:
+    """Run ``scenario`` on a Store over ``database_url`` (a fixture's) holding ``sessions``."""
 
     async def run() -> None:
-        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        store = await Store.open(database_url)
         try:
             for session_id in sessions:
                 await store.insert_session(session_row(session_id))
@@ -200,7 +226,7 @@ def every_kind_of_record(session_id: str, *, nan: bool = True) -> list[FrameReco
     return out
 
 
-def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
+def test_a_recording_reads_back_bit_for_bit(database_url: str) -> None:
     rows = every_kind_of_record("s-bits")
     assert {r.reset_state for r in rows} == set(chunks.RESET_STATES)
 
@@ -211,7 +237,7 @@ def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
         assert all(type(r) is FrameRecord for r in got)
         assert [r async for r in store.iter_frames("no-such-session")] == []
 
-    stored_on(tmp_path, scenario, "s-bits")
+    stored_on(database_url, scenario, "s-bits")
 
 
 def test_the_sqlalchemy_path_stores_the_same(tmp_path: Path) -> None:
@@ -233,7 +259,7 @@ def test_the_sqlalchemy_path_stores_the_same(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
-def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
+def test_interleaved_sessions_are_one_chunk_each(database_url: str) -> None:
     sessions = {name: [record(name, seq) for seq in range(40)] for name in ("s-a", "s-b", "s-c")}
     batch = [r for rows in zip(*sessions.values(), strict=True) for r in rows]  # a, b, c, a, b, ...
 
@@ -254,11 +280,11 @@ def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
             ).all()
         assert [tuple(c) for c in counts] == [("s-a", 1, 40), ("s-b", 1, 40), ("s-c", 1, 40)]
 
-    stored_on(tmp_path, scenario, *sessions)
+    stored_on(database_url, scenario, *sessions)
 
 
 def test_a_long_recording_reads_back_in_order_across_pages(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    database_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Small pages, so few rows cross many page and lookup boundaries.
     monkeypatch.setattr(store_module, "_FRAME_PAGE", 50)
@@ -275,11 +301,11 @@ def test_a_long_recording_reads_back_in_order_across_pages(
         assert [r.seq for r in got] == list(range(len(rows)))
         assert got == rows
 
-    stored_on(tmp_path, scenario, "s-long")
+    stored_on(database_url, scenario, "s-long")
 
 
 def test_rows_written_out_of_order_read_back_in_seq_order(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    database_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(store_module, "_FRAME_PAGE", 10)
     rows = [record("s-mixed", seq) for seq in range(100)]
@@ -291,10 +317,10 @@ def test_rows_written_out_of_order_read_back_in_seq_order(
         got = [r.seq async for r in store.iter_frames("s-mixed")]
         assert got == [*range(100), 101, 120, 150]
 
-    stored_on(tmp_path, scenario, "s-mixed")
+    stored_on(database_url, scenario, "s-mixed")
 
 
-def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) -> None:
+def test_writing_a_stored_chunk_again_fails_and_changes_nothing(database_url: str) -> None:
     rows = [record("s-dup", seq) for seq in range(10)]
 
     async def scenario(store: Store) -> None:
@@ -310,10 +336,10 @@ def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) 
         with pytest.raises(IntegrityError):  # the session must exist
             await store.insert_frames([record("s-unknown", 0)])
 
-    stored_on(tmp_path, scenario, "s-dup", "s-other")
+    stored_on(database_url, scenario, "s-dup", "s-other")
 
 
-def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_path: Path) -> None:
+def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(database_url: str) -> None:
     """More chunks than one SQLite statement takes (166) still form one transaction."""
     names = [f"s-{i:03}" for i in range(200)]
     first = [record(name, seq) for seq in range(2) for name in names]
@@ -329,7 +355,7 @@ def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_pat
         for name in (names[0], names[-1]):
             assert [r.seq async for r in store.iter_frames(name)] == [0, 1, 2, 3]
 
-    stored_on(tmp_path, scenario, *names)
+    stored_on(database_url, scenario, *names)
 
 
 @pytest.mark.parametrize(
@@ -348,7 +374,7 @@ def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_pat
     ],
 )
 def test_a_value_that_would_not_read_back_is_refused(
-    tmp_path: Path, change: dict[str, object], message: str
+    database_url: str, change: dict[str, object], message: str
 ) -> None:
     good = [record("s-ok", seq) for seq in range(5)]
     bad = record("s-ok", 5)._replace(**change)
@@ -358,10 +384,10 @@ def test_a_value_that_would_not_read_back_is_refused(
             await store.insert_frames([*good, bad])
         assert [r async for r in store.iter_frames("s-ok")] == []  # nothing of the call written
 
-    stored_on(tmp_path, scenario, "s-ok")
+    stored_on(database_url, scenario, "s-ok")
 
 
-def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
+def test_a_chunk_of_an_unknown_format_is_not_misread(database_url: str) -> None:
     async def scenario(store: Store) -> None:
         await store.insert_frames([record("s-new", seq) for seq in range(3)])
         async with store.engine.begin() as connection:
@@ -369,7 +395,7 @@ def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
         with pytest.raises(chunks.ChunkError, match="format 99 is not known"):
             _ = [r async for r in store.iter_frames("s-new")]
 
-    stored_on(tmp_path, scenario, "s-new")
+    stored_on(database_url, scenario, "s-new")
 
 
 def unsigned_zeros(r: FrameRecord) -> FrameRecord:
@@ -377,7 +403,8 @@ def unsigned_zeros(r: FrameRecord) -> FrameRecord:
 
 
 #: The tables of a database written before recordings were chunked, as that
-#: version's SQLAlchemy models created them on SQLite.
+#: version's SQLAlchemy models created them on SQLite; on Postgres the same
+#: with ``TIMESTAMP WITH TIME ZONE`` for ``DATETIME`` (see legacy_schema).
 LEGACY_SCHEMA = """
 CREATE TABLE sessions (
     id VARCHAR(64) NOT NULL, layout_name VARCHAR(64) NOT NULL,
@@ -409,58 +436,106 @@ LEGACY_COLUMNS = [
 ]
 
 
-def legacy_database(path: Path, frames: dict[str, list[FrameRecord]]) -> None:
-    """A database file as the per-row version left it, with ``frames`` recorded."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with contextlib.closing(sqlite3.connect(path)) as db:
-        db.executescript(LEGACY_SCHEMA)
-        for session_id, rows in frames.items():
-            db.execute(
+def legacy_schema(dialect: str) -> str:
+    """LEGACY_SCHEMA as the per-row version's models created it on ``dialect``."""
+    if dialect == "sqlite":
+        return LEGACY_SCHEMA
+    return LEGACY_SCHEMA.replace("DATETIME", "TIMESTAMP WITH TIME ZONE")
+
+
+def legacy_database(database_url: str, frames: dict[str, list[FrameRecord]]) -> None:
+    """A database as the per-row version left it, with ``frames`` recorded.
+
+    Written with the bare driver (sqlite3, asyncpg), not with the code under test.
+    """
+    url = make_url(database_url)
+    sessions = [(session_id, "0" * 64, len(rows)) for session_id, rows in frames.items()]
+    values = [tuple(getattr(r, name) for name in LEGACY_COLUMNS) for r in chain(*frames.values())]
+    columns = ", ".join(LEGACY_COLUMNS)
+    path = sqlite_path(url)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with contextlib.closing(sqlite3.connect(path)) as db:
+            db.executescript(legacy_schema("sqlite"))
+            db.executemany(
                 "INSERT INTO sessions VALUES (?, 'paper-a', ?, 'arc', '{}', 0.0, 0.0, 0.0, "
                 "NULL, NULL, NULL, NULL, '2026-01-02 03:04:05.000000', NULL, NULL, ?)",
-                (session_id, "0" * 64, len(rows)),
+                sessions,
             )
             placeholders = ", ".join("?" * len(LEGACY_COLUMNS))
-            db.executemany(
-                f"INSERT INTO frames ({', '.join(LEGACY_COLUMNS)}) VALUES ({placeholders})",
-                [tuple(getattr(r, name) for name in LEGACY_COLUMNS) for r in rows],
-            )
-        db.commit()
+            db.executemany(f"INSERT INTO frames ({columns}) VALUES ({placeholders})", values)
+            db.commit()
+        return
+
+    async def postgres() -> None:
+        import asyncpg
+
+        db = await asyncpg.connect(
+            host=url.host, port=url.port, user=url.username, database=url.database, timeout=10
+        )
+        try:
+            async with db.transaction():
+                await db.execute(legacy_schema("postgresql"))
+                await db.executemany(
+                    "INSERT INTO sessions VALUES ($1, 'paper-a', $2, 'arc', '{}', 0.0, 0.0, 0.0, "
+                    "NULL, NULL, NULL, NULL, $4, NULL, NULL, $3)",
+                    [(*row, datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC)) for row in sessions],
+                )
+                placeholders = ", ".join(f"${i + 1}" for i in range(len(LEGACY_COLUMNS)))
+                await db.executemany(
+                    f"INSERT INTO frames ({columns}) VALUES ({placeholders})", values
+                )
+        finally:
+            await db.close()
+
+    asyncio.run(postgres())
+
+
+async def table_names(database_url: str) -> set[str]:
+    """The tables in the database, looked at without opening a Store (which converts)."""
+    engine = create_async_engine(database_url)
+    try:
+        async with engine.connect() as connection:
+            return set(await connection.run_sync(lambda c: inspect(c).get_table_names()))
+    finally:
+        await engine.dispose()
 
 
 def test_a_legacy_per_row_recording_is_converted_on_opening(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
+    database_url: str, caplog: pytest.LogCaptureFixture
 ) -> None:
-    settings = Settings(data_dir=tmp_path)
+    on_sqlite = database_url.startswith("sqlite")
     frames = {
         "s-old": [
-            *every_kind_of_record("s-old", nan=False),
+            # A Postgres float column holds NaN; a SQLite one cannot.
+            *every_kind_of_record("s-old", nan=not on_sqlite),
             *(record("s-old", 2**51 + i) for i in range(5000)),
         ],
         "s-older": [record("s-older", seq) for seq in range(3)],
         "s-empty": [],
     }
-    legacy_database(tmp_path / "arc-rdw.db", frames)
-    # What the per-row table kept: SQLite stores a NaN as NULL (so it never held
-    # one) and reads -0.0 back as 0.0; everything else it kept exactly.
-    for rows in frames.values():
-        rows[:] = [unsigned_zeros(r) for r in rows]
+    legacy_database(database_url, frames)
+    if on_sqlite:
+        # What the per-row table kept: SQLite stores a NaN as NULL (so it never
+        # held one) and reads -0.0 back as 0.0; everything else it kept exactly.
+        # Postgres kept every value bit for bit, and so must the conversion.
+        for rows in frames.values():
+            rows[:] = [unsigned_zeros(r) for r in rows]
 
     async def scenario() -> None:
         with caplog.at_level(logging.INFO, logger="server.storage.legacy"):
-            store = await Store.open(settings.database_url)
+            store = await Store.open(database_url)
         try:
             for session_id, rows in frames.items():
                 got = [r async for r in store.iter_frames(session_id)]
                 assert [bits(r) for r in got] == [bits(r) for r in rows]
                 row = await store.get_session(session_id)
                 assert row is not None and row.frame_count == len(rows)
-            async with store.engine.connect() as connection:
-                tables = (await connection.execute(text("SELECT name FROM sqlite_master"))).all()
-            assert "frames" not in {t[0] for t in tables}
+                assert row.started_at == datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC)
         finally:
             await store.close()
-        store = await Store.open(settings.database_url)  # opening again changes nothing
+        assert await table_names(database_url) == {"layouts", "sessions", "frame_chunks"}
+        store = await Store.open(database_url)  # opening again changes nothing
         try:
             assert len([r async for r in store.iter_frames("s-old")]) == len(frames["s-old"])
         finally:
@@ -471,16 +546,27 @@ def test_a_legacy_per_row_recording_is_converted_on_opening(
     assert lines == ["converted the legacy frames table: 5009 frame rows into 3 chunks"]
 
 
-def test_a_legacy_recording_that_cannot_be_converted_is_left_as_it_was(tmp_path: Path) -> None:
+def test_a_legacy_recording_that_cannot_be_converted_is_left_as_it_was(database_url: str) -> None:
     rows = [record("s-odd", seq) for seq in range(10)]
     rows[7] = rows[7]._replace(reset_state="sideways")
-    legacy_database(tmp_path / "arc-rdw.db", {"s-odd": rows})
+    legacy_database(database_url, {"s-odd": rows})
 
     async def scenario() -> None:
         with pytest.raises(StorageError, match="reset_state 'sideways'"):
-            await Store.open(Settings(data_dir=tmp_path).database_url)
+            await Store.open(database_url)
+        engine = create_async_engine(database_url)
+        try:
+            async with engine.connect() as connection:
+                count = "SELECT count(*) FROM frames"
+                assert (await connection.execute(text(count))).scalar() == 10
+        finally:
+            await engine.dispose()
+        tables = await table_names(database_url)
+        if database_url.startswith("sqlite"):
+            # pysqlite runs CREATE TABLE outside the transaction: the new
+            # tables stay, empty; the recording is untouched.
+            assert tables == {"layouts", "sessions", "frames", "frame_chunks"}
+        else:  # Postgres rolls the whole opening back, tables and all
+            assert tables == {"sessions", "frames"}
 
     asyncio.run(scenario())
-    with contextlib.closing(sqlite3.connect(tmp_path / "arc-rdw.db")) as db:
-        assert db.execute("SELECT count(*) FROM frames").fetchone() == (10,)
-        assert db.execute("SELECT count(*) FROM frame_chunks").fetchone() == (0,)
