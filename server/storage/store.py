@@ -164,9 +164,14 @@ class Store:
 
     # ------------------------------------------------------------- layouts
     async def list_layouts(self) -> list[LayoutRow]:
-        """Every layout, by name."""
+        """Every layout, by name (code point order, whatever the database's collation)."""
+        name: Any = LayoutRow.name
+        if self.engine.dialect.name == "postgresql":
+            # A Postgres database sorts text by its collation (en_US puts
+            # "room-a" before "Room-A"); SQLite and "C" compare code points.
+            name = name.collate("C")
         async with self._sessions() as db:
-            return list((await db.scalars(select(LayoutRow).order_by(LayoutRow.name))).all())
+            return list((await db.scalars(select(LayoutRow).order_by(name))).all())
 
     async def get_layout(self, name: str) -> LayoutRow | None:
         async with self._sessions() as db:
