@@ -191,7 +191,8 @@ class PostgresServer:
             self._run(
                 "initdb",
                 *("-D", str(self.data_dir), "-U", POSTGRES_USER, "--auth=trust"),
-                *("-E", "UTF8", "--locale=C", "--no-sync", "--no-instructions"),
+                *("-E", "UTF8", "--locale=C", "--locale-provider=icu", "--icu-locale=en-US"),
+                *("--no-sync", "--no-instructions"),
                 timeout=timeout,
             )
             for attempt in range(attempts):

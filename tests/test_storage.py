@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 import math
 import sqlite3
 import struct
 import sys
 from collections.abc import Awaitable, Callable
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta, timezone
 from itertools import chain
 from pathlib import Path
 
@@ -27,7 +28,9 @@ from sqlalchemy.ext.asyncio import create_async_engine
 from server.records import FrameRecord
 from server.settings import Settings
 from server.storage import (
+    DuplicateLayout,
     FrameRecorder,
+    LayoutRow,
     SessionRow,
     StorageError,
     Store,
@@ -158,6 +161,125 @@ def test_recorder_caps_its_buffer(database_url: str) -> None:
             assert (recorder.pending, recorder.dropped) == (8, 12)
             await recorder.flush()
             assert [r.seq async for r in store.iter_frames("s-2")] == list(range(12, 20))
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def layout_row(name: str, *, digest: str = "d" * 64, at: datetime | None = None) -> LayoutRow:
+    at = at or datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
+    return LayoutRow(
+        name=name,
+        document=json.dumps({"name": name}),
+        digest=digest,
+        description=f"layout {name} é ✓",  # not only ASCII
+        builtin=False,
+        created_at=at,
+        updated_at=at,
+    )
+
+
+def test_layouts_crud(database_url: str) -> None:
+    created = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
+    later = datetime(2026, 2, 3, 4, 5, 6, 1, tzinfo=timezone(timedelta(hours=2)))
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            assert await store.list_layouts() == []
+            for name in ("room-b", "Room-A", "room-a"):
+                await store.insert_layout(layout_row(name, at=created))
+            with pytest.raises(DuplicateLayout, match="'room-a' exists"):
+                await store.insert_layout(layout_row("room-a"))
+            # The failed insert left the store usable and the first row as it was.
+            assert [r.name for r in await store.list_layouts()] == ["Room-A", "room-a", "room-b"]
+            got = await store.get_layout("room-a")
+            assert got is not None
+            assert (got.document, got.description, got.builtin) == (
+                '{"name": "room-a"}',
+                "layout room-a é ✓",
+                False,
+            )
+            assert got.created_at == created and got.created_at.tzinfo is not None
+            assert await store.get_layout("no-such") is None
+
+            updated = await store.update_layout(
+                "room-a", document="{}", digest="e" * 64, description="moved", updated_at=later
+            )
+            assert updated is not None and updated.updated_at == later
+            assert (
+                await store.update_layout(
+                    "no-such", document="{}", digest="e" * 64, description="", updated_at=later
+                )
+                is None
+            )
+            got = await store.get_layout("room-a")
+            assert got is not None
+            assert (got.document, got.digest, got.description) == ("{}", "e" * 64, "moved")
+            assert (got.created_at, got.updated_at) == (created, later)
+            assert got.updated_at.utcoffset() == timedelta(0)  # read back as UTC
+
+            # upsert: a new row, then a changed one keeps its created_at.
+            await store.upsert_layout(layout_row("built-in", at=created))
+            changed = layout_row("built-in", digest="f" * 64, at=later)
+            changed.builtin = True
+            await store.upsert_layout(changed)
+            got = await store.get_layout("built-in")
+            assert got is not None
+            assert (got.digest, got.builtin, got.created_at, got.updated_at) == (
+                "f" * 64,
+                True,
+                created,
+                later,
+            )
+
+            assert await store.delete_layout("room-b") is True
+            assert await store.delete_layout("room-b") is False
+            names = [r.name for r in await store.list_layouts()]
+            assert names == ["Room-A", "built-in", "room-a"]
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def test_sessions_are_listed_newest_first_and_completed_once(database_url: str) -> None:
+    base = datetime(2026, 3, 4, 5, 6, 7, tzinfo=UTC)
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            assert await store.list_sessions(limit=10, offset=0) == ([], 0)
+            starts = {"s-1": 0, "s-2": 2, "s-3": 1, "s-4": 2}  # s-2 and s-4 at the same time
+            for session_id, minutes in starts.items():
+                row = session_row(session_id)
+                row.started_at = base + timedelta(minutes=minutes)
+                row.client_name, row.client_address = "Quest ✓", "[::1]:50123"
+                await store.insert_session(row)
+            with pytest.raises(IntegrityError):
+                await store.insert_session(session_row("s-1"))
+            rows, total = await store.list_sessions(limit=10, offset=0)
+            assert total == 4
+            assert [r.id for r in rows] == ["s-4", "s-2", "s-3", "s-1"]  # ties: id, descending
+            rows, total = await store.list_sessions(limit=2, offset=1)
+            assert ([r.id for r in rows], total) == (["s-2", "s-3"], 4)
+            rows, total = await store.list_sessions(limit=5, offset=1_000_000_000)
+            assert (rows, total) == ([], 4)
+
+            ended = base + timedelta(hours=1, microseconds=7)
+            await store.end_session("s-3", ended_at=ended, reason="x" * 400, frame_count=12)
+            await store.end_session("s-3", ended_at=base, reason="again", frame_count=99)
+            await store.end_session("no-such", ended_at=base, reason="bye", frame_count=0)
+            row = await store.get_session("s-3")
+            assert row is not None
+            assert (row.ended_at, row.end_reason, row.frame_count) == (ended, "x" * 300, 12)
+            assert (row.client_name, row.client_address) == ("Quest ✓", "[::1]:50123")
+            assert row.started_at == base + timedelta(minutes=1)
+            open_row = await store.get_session("s-1")
+            assert open_row is not None
+            assert (open_row.ended_at, open_row.end_reason) == (None, None)
+            assert await store.get_session("no-such") is None
         finally:
             await store.close()
 
