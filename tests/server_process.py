@@ -18,7 +18,7 @@ import sys
 import time
 import urllib.error
 import urllib.request
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 
@@ -52,15 +52,23 @@ class ServerProcess:
 
     ``env`` adds ``ARC_RDW_*`` settings; the parent's own ``ARC_RDW_*``
     variables are not inherited, so a developer's shell cannot change a test.
+    ``args`` are more ``serve`` options (e.g. ``--database-url``).
     The server accepts :data:`TEST_TOKEN` unless ``env`` sets
     ``ARC_RDW_API_TOKENS`` (to ``""`` for a generated token).
     The server's output goes to ``data_dir/server.log`` (shown when it fails).
     """
 
-    def __init__(self, data_dir: Path, *, env: Mapping[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        data_dir: Path,
+        *,
+        env: Mapping[str, str] | None = None,
+        args: Sequence[str] = (),
+    ) -> None:
         self.data_dir = data_dir
         self.port = 0
         self._env = {"ARC_RDW_API_TOKENS": TEST_TOKEN, **(env or {})}
+        self._args = list(args)
         self._process: subprocess.Popen[bytes] | None = None
         self.log_path = data_dir / "server.log"
 
@@ -97,6 +105,7 @@ class ServerProcess:
                         str(self.port),
                         "--data-dir",
                         str(self.data_dir),
+                        *self._args,
                     ],
                     env=env,
                     stdin=subprocess.DEVNULL,

@@ -1,0 +1,158 @@
+"""The real server on a real Postgres database, end to end.
+
+``arc-rdw serve --database-url postgresql+asyncpg://...`` against the
+throwaway cluster of ``tests/postgres_server.py``: a layout is stored, the
+replay client walks a session, the recording downloaded over REST (JSON
+Lines and CSV) is exactly what the client sent and received, and after a
+restart on the same database the layouts, the session and the recording are
+all still there. The storage layer's own tests run on Postgres too
+(``database_url`` in ``test_storage.py`` and ``test_recorder.py``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import httpx
+from postgres_server import PostgresServer
+from server_process import TEST_TOKEN, ServerProcess, auth_headers
+from sqlalchemy import make_url
+
+from protocol.messages import FrameMessage, HelloMessage
+from server.layouts import builtin_layout
+from server.records import FRAME_RECORD_FIELDS, FrameRecord
+from server.replay import ReplayedPath, SessionClient, fetch_layout, replay_paths
+from server.sim.paths import WalkerParams, make_paths
+
+ENV = {"ARC_RDW_MAX_POSE_RATE_HZ": "1000000", "ARC_RDW_LOG_LEVEL": "info"}
+_INT_FIELDS = {"seq"}
+_STR_FIELDS = {"session_id", "reset_state", "reset_direction"}
+
+
+def csv_rows(text: str) -> list[dict[str, Any]]:
+    """A CSV export parsed back to typed values (as documented: true/false, empty for null)."""
+    reader = csv.reader(io.StringIO(text))
+    assert next(reader) == list(FRAME_RECORD_FIELDS)
+    rows = []
+    for cells in reader:
+        row: dict[str, Any] = {}
+        for name, cell in zip(FRAME_RECORD_FIELDS, cells, strict=True):
+            if cell == "":
+                row[name] = None
+            elif name == "replied":
+                assert cell in ("true", "false"), cell
+                row[name] = cell == "true"
+            elif name in _INT_FIELDS:
+                row[name] = int(cell)
+            elif name in _STR_FIELDS:
+                row[name] = cell
+            else:
+                row[name] = float(cell)
+        rows.append(row)
+    return rows
+
+
+def chunk_rows(database_url: str, session_id: str) -> int:
+    """Frame rows stored for the session, read from Postgres with the bare driver."""
+    url = make_url(database_url)
+
+    async def count() -> int:
+        import asyncpg
+
+        db = await asyncpg.connect(
+            host=url.host, port=url.port, user=url.username, database=url.database, timeout=10
+        )
+        try:
+            return int(
+                await db.fetchval(
+                    "SELECT coalesce(sum(row_count), 0) FROM frame_chunks WHERE session_id = $1",
+                    session_id,
+                )
+            )
+        finally:
+            await db.close()
+
+    return asyncio.run(count())
+
+
+def without_time(frame: FrameMessage) -> dict[str, Any]:
+    """A frame without its ``server_ms``, the one value that differs between two runs."""
+    return frame.model_dump(exclude={"server_ms"})
+
+
+def check_recording(replayed: ReplayedPath, jsonl: str, csv_text: str) -> None:
+    """Both exports hold one replied row per pose sent, equal to the pose and its frame."""
+    rows = [json.loads(line) for line in jsonl.splitlines()]
+    assert len(rows) == len(replayed.poses) == len(replayed.frames)
+    assert csv_rows(csv_text) == rows
+    for row, pose, frame in zip(rows, replayed.poses, replayed.frames, strict=True):
+        assert list(row) == list(FRAME_RECORD_FIELDS)
+        record = FrameRecord(**row)
+        assert record.session_id == replayed.session_id
+        assert record.replied is True
+        assert record.pose() == pose
+        assert record.frame() == frame
+
+
+def test_the_server_on_postgres_records_a_session_and_keeps_it_across_a_restart(
+    postgres_server: PostgresServer, tmp_path: Path
+) -> None:
+    database_url = postgres_server.create_database()
+    args = ["--database-url", database_url]
+    data_dir = tmp_path / "server"
+    document = builtin_layout("paper-c").document.model_dump(mode="json")
+    document.update(name="pg-room", description="stored in Postgres ✓")
+
+    with (
+        ServerProcess(data_dir, env=ENV, args=args) as server,
+        httpx.Client(base_url=server.url, headers=auth_headers(), timeout=10) as http,
+    ):
+        assert http.post("/v1/layouts", json=document).status_code == 201
+        layouts = http.get("/v1/layouts").json()
+        layout = fetch_layout(server.ws_url, "pg-room")
+        specs = make_paths(layout, seed=2, indices=[0], n_waypoints=2, params=WalkerParams())
+        [replayed] = replay_paths(server.ws_url, layout, "arc", specs, token=TEST_TOKEN)
+        assert any(f.reset.state == "started" for f in replayed.frames), "walk into a reset"
+        session_id = replayed.session_id
+        frames_url = f"/v1/sessions/{session_id}/frames"
+        jsonl, csv_text = (http.get(frames_url, params={"format": f}) for f in ("jsonl", "csv"))
+        assert jsonl.headers["content-type"].startswith("application/x-ndjson")
+        assert csv_text.headers["content-type"].startswith("text/csv")
+        check_recording(replayed, jsonl.text, csv_text.text)
+        record = http.get(f"/v1/sessions/{session_id}").json()
+        assert record["ended_at"] is not None
+        assert record["frame_count"] == len(replayed.frames)
+        assert record["layout"]["name"] == "pg-room"
+        listed = http.get("/v1/sessions").json()
+        assert [s["id"] for s in listed["items"]] == [session_id]
+    assert "sqlite" not in server.log().lower()
+    assert not (data_dir / "arc-rdw.db").exists()  # nothing went to the SQLite default
+    assert chunk_rows(database_url, session_id) == len(replayed.frames)
+
+    with (
+        ServerProcess(data_dir, env=ENV, args=args) as again,
+        httpx.Client(base_url=again.url, headers=auth_headers(), timeout=10) as http,
+    ):
+        assert http.get("/v1/layouts").json() == layouts
+        stored = http.get("/v1/layouts/pg-room").json()
+        assert stored["document"]["description"] == "stored in Postgres ✓"
+        assert stored["builtin"] is False
+        assert http.get(f"/v1/sessions/{session_id}").json() == record
+        assert http.get(frames_url, params={"format": "jsonl"}).text == jsonl.text
+        assert http.get(frames_url, params={"format": "csv"}).text == csv_text.text
+        # And it records new sessions on the layout stored before the restart:
+        # the first poses again give the same frames as before.
+        hello = HelloMessage(protocol=1, layout="pg-room", controller={"name": "arc"})
+        with SessionClient(again.ws_url, hello, token=TEST_TOKEN) as client:
+            second = client.welcome.session_id
+            frames = [client.exchange(pose)[0] for pose in replayed.poses[:20]]
+        assert [without_time(f) for f in frames] == [without_time(f) for f in replayed.frames[:20]]
+        rows = http.get(f"/v1/sessions/{second}/frames").text.splitlines()
+        assert [FrameRecord(**json.loads(row)).frame() for row in rows] == frames
+        listed = http.get("/v1/sessions").json()
+        assert [s["id"] for s in listed["items"]] == [second, session_id]
