@@ -22,8 +22,9 @@ import httpx
 from postgres_server import PostgresServer
 from server_process import TEST_TOKEN, ServerProcess, auth_headers
 from sqlalchemy import make_url
+from websockets.sync.client import connect
 
-from protocol.messages import FrameMessage, HelloMessage
+from protocol.messages import FrameMessage, HelloMessage, encode_message
 from server.layouts import builtin_layout
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
 from server.replay import ReplayedPath, SessionClient, fetch_layout, replay_paths
@@ -156,3 +157,12 @@ def test_the_server_on_postgres_records_a_session_and_keeps_it_across_a_restart(
         assert [FrameRecord(**json.loads(row)).frame() for row in rows] == frames
         listed = http.get("/v1/sessions").json()
         assert [s["id"] for s in listed["items"]] == [second, session_id]
+        # Behind a proxy on this host the client address is X-Forwarded-For's,
+        # longer than its VARCHAR(64) column: the session starts all the same.
+        headers = {**auth_headers(), "X-Forwarded-For": "a-proxy-name-" + "x" * 80}
+        with connect(again.ws_url, additional_headers=headers, open_timeout=10) as ws:
+            ws.send(encode_message(hello))
+            welcome = json.loads(ws.recv(timeout=10))
+            assert welcome["type"] == "welcome", welcome
+        far = http.get(f"/v1/sessions/{welcome['session_id']}").json()
+        assert far["address"] == ("a-proxy-name-" + "x" * 80)[:64]

@@ -286,6 +286,31 @@ def test_sessions_are_listed_newest_first_and_completed_once(database_url: str) 
     asyncio.run(scenario())
 
 
+def test_a_client_address_longer_than_its_column_does_not_stop_a_session(
+    database_url: str,
+) -> None:
+    """Behind a proxy the address is X-Forwarded-For's, of any length; Postgres
+    enforces VARCHAR(64) and would refuse the row (SQLite stores it whole)."""
+    address = "proxy-said-" + "x" * 80 + ":0"
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            row = session_row("s-far")
+            row.client_address = address
+            await store.insert_session(row)
+            stored = await store.get_session("s-far")
+            assert stored is not None
+            if database_url.startswith("sqlite"):
+                assert stored.client_address == address
+            else:
+                assert stored.client_address == address[:64]
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
 def test_missing_driver_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     # Whether or not asyncpg is installed here: None in sys.modules makes its
     # import fail exactly as a missing package does (ModuleNotFoundError).

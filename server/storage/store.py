@@ -130,6 +130,21 @@ _CHUNKS_PER_STATEMENT = 999 // len(Chunk._fields)
 _from_mapping = itemgetter(*FRAME_RECORD_FIELDS)
 
 
+def _clip_to_columns(row: SessionRow) -> None:
+    """Cut every string of ``row`` to its column's declared length, in place.
+
+    The protocol bounds every client string to its column already, but not
+    the client address: behind a proxy it is the ``X-Forwarded-For`` host,
+    any length. A database that enforces ``VARCHAR(n)`` (Postgres) would
+    refuse the whole session row, so the session could not start.
+    """
+    for column in SessionRow.__table__.columns:
+        length = getattr(column.type, "length", None)
+        value = getattr(row, column.key)
+        if length is not None and isinstance(value, str) and len(value) > length:
+            setattr(row, column.key, value[:length])
+
+
 class Store:
     """The database, opened by :meth:`open` and closed by :meth:`close`."""
 
@@ -222,6 +237,10 @@ class Store:
 
     # ------------------------------------------------------------ sessions
     async def insert_session(self, row: SessionRow) -> None:
+        """Insert a session row; strings too long for their column are cut where
+        the database enforces lengths (not on SQLite, which stores them whole)."""
+        if self.engine.dialect.name != "sqlite":
+            _clip_to_columns(row)
         async with self._write() as db:
             db.add(row)
 
