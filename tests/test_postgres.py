@@ -5,8 +5,9 @@ throwaway cluster of ``tests/postgres_server.py``: a layout is stored, the
 replay client walks a session, the recording downloaded over REST (JSON
 Lines and CSV) is exactly what the client sent and received, and after a
 restart on the same database the layouts, the session and the recording are
-all still there. The storage layer's own tests run on Postgres too
-(``database_url`` in ``test_storage.py`` and ``test_recorder.py``).
+all still there. What Postgres refuses where SQLite does not (U+0000 in
+text) is a 422, not a 500. The storage layer's own tests run on Postgres
+too (``database_url`` in ``test_storage.py`` and ``test_recorder.py``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+from conftest import make_client, make_settings
 from postgres_server import PostgresServer
 from server_process import TEST_TOKEN, ServerProcess, auth_headers
 from sqlalchemy import make_url
@@ -166,3 +168,32 @@ def test_the_server_on_postgres_records_a_session_and_keeps_it_across_a_restart(
             assert welcome["type"] == "welcome", welcome
         far = http.get(f"/v1/sessions/{welcome['session_id']}").json()
         assert far["address"] == ("a-proxy-name-" + "x" * 80)[:64]
+
+
+def test_a_layout_description_holding_nul_is_refused_on_postgres_not_a_500(
+    database_url: str, tmp_path: Path
+) -> None:
+    """Postgres text cannot hold U+0000; SQLite stores it (and still does)."""
+    document = builtin_layout("paper-a").document.model_dump(mode="json")
+    document.update(name="nul-room", description="before\x00after")
+    settings = make_settings(tmp_path, database_url=database_url)
+    with make_client(settings) as client:
+        created = client.post("/v1/layouts", json=document)
+        document.update(name="plain-room", description="plain")
+        assert client.post("/v1/layouts", json=document).status_code == 201
+        replaced = client.put("/v1/layouts/plain-room", json={**document, "description": "\x00"})
+        if database_url.startswith("sqlite"):
+            assert (created.status_code, replaced.status_code) == (201, 200)
+            stored = client.get("/v1/layouts/nul-room").json()
+            assert stored["document"]["description"] == "before\x00after"
+        else:
+            for response in (created, replaced):
+                assert response.status_code == 422, response.text
+                [problem] = response.json()["detail"]
+                assert problem["loc"] == ["body", "description"]
+                assert problem["type"] == "nul_character"
+                assert "U+0000" in problem["msg"]
+            assert client.get("/v1/layouts/nul-room").status_code == 404
+            assert client.get("/v1/layouts/plain-room").json()["document"]["description"] == (
+                "plain"
+            )

@@ -43,7 +43,7 @@ from sqlalchemy.engine import Dialect
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, AsyncSession, async_sessionmaker
 
-from ..errors import ArcRdwError
+from ..errors import ArcRdwError, LayoutError, LayoutProblem
 from ..records import FRAME_RECORD_FIELDS, FrameRecord
 from .chunks import Chunk, decode, encode, records
 from .database import create_database, sqlite_path
@@ -145,6 +145,10 @@ def _clip_to_columns(row: SessionRow) -> None:
             setattr(row, column.key, value[:length])
 
 
+#: Why a layout string holding U+0000 is refused on Postgres.
+_NUL_REFUSED = "contains U+0000 (NUL), which a Postgres database cannot store"
+
+
 class Store:
     """The database, opened by :meth:`open` and closed by :meth:`close`."""
 
@@ -155,6 +159,7 @@ class Store:
             asyncio.Lock() if engine.dialect.name == "sqlite" else contextlib.nullcontext()
         )
         self._chunk_insert = _ChunkInsert(engine.dialect)
+        self._text_refuses_nul = engine.dialect.name == "postgresql"
         #: SQLite files: chunks go straight to the aiosqlite connection kept
         #: for them (see the module docstring); other databases: SQLAlchemy.
         self._direct = engine.dialect.driver == "aiosqlite" and sqlite_path(engine.url) is not None
@@ -192,8 +197,24 @@ class Store:
         async with self._sessions() as db:
             return await db.get(LayoutRow, name)
 
+    def _check_description(self, description: str) -> None:
+        """Raise :class:`LayoutError` for a description holding U+0000, on Postgres.
+
+        Postgres text cannot hold a NUL character, and the driver's error
+        would be a 500 for the layout request. The description is the one
+        layout string that can hold one: the document column is JSON (NUL
+        escaped), the name and digest are patterns.
+        """
+        if self._text_refuses_nul and "\x00" in description:
+            raise LayoutError([LayoutProblem(("description",), "nul_character", _NUL_REFUSED)])
+
     async def insert_layout(self, row: LayoutRow) -> LayoutRow:
-        """Insert ``row``; raises :class:`DuplicateLayout` if the name is taken."""
+        """Insert ``row``; raises :class:`DuplicateLayout` if the name is taken.
+
+        On Postgres a description holding U+0000 raises :class:`LayoutError`
+        (as it does in :meth:`update_layout` and :meth:`upsert_layout`).
+        """
+        self._check_description(row.description)
         async with self._write_lock, self._sessions() as db:
             db.add(row)
             try:
@@ -206,6 +227,7 @@ class Store:
         self, name: str, *, document: str, digest: str, description: str, updated_at: datetime
     ) -> LayoutRow | None:
         """Replace a layout's document; None when there is no such layout."""
+        self._check_description(description)
         async with self._write() as db:
             row = await db.get(LayoutRow, name)
             if row is None:
@@ -218,6 +240,7 @@ class Store:
 
     async def upsert_layout(self, row: LayoutRow) -> None:
         """Insert ``row`` or overwrite the layout of that name, keeping its created_at."""
+        self._check_description(row.description)
         async with self._write() as db:
             existing = await db.get(LayoutRow, row.name)
             if existing is None:
