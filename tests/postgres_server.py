@@ -33,6 +33,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 from types import TracebackType
@@ -213,6 +214,14 @@ class PostgresServer:
 
     def _launch(self, timeout: float) -> bool:
         """Start ``postgres`` on ``self.port``; whether it became ready in time."""
+        self._spawn()
+        return self._wait_ready(timeout)
+
+    def _spawn(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            # The parent-death signal follows the thread that forked the
+            # server: a worker thread's exit would shut it down.
+            raise RuntimeError("start postgres from the main thread")
         settings = {
             **SERVER_SETTINGS,
             "port": str(self.port),
@@ -234,10 +243,14 @@ class PostgresServer:
                 preexec_fn=_quit_with_parent,
                 **self._user_options(),
             )
+
+    def _wait_ready(self, timeout: float) -> bool:
+        process = self._process
+        assert process is not None, "not started"
         deadline = time.monotonic() + timeout
         pid_file = self.data_dir / "postmaster.pid"
         while time.monotonic() < deadline:
-            if self._process.poll() is not None:
+            if process.poll() is not None:
                 return False
             with contextlib.suppress(OSError):
                 lines = pid_file.read_text().splitlines()
@@ -293,6 +306,26 @@ class PostgresServer:
         if killed:  # a postmaster killed outright leaves its backends: end them too
             with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(process.pid, signal.SIGKILL)
+
+    def halt(self) -> None:
+        """Shut the server down and keep the cluster: a database outage (see :meth:`resume`)."""
+        self._shutdown()
+
+    def resume(self, *, wait: bool = True, timeout: float = 30.0) -> None:
+        """Start the halted server again, on the same port (from the main thread).
+
+        ``wait=False`` returns as soon as it is started, while it still
+        answers "the database system is starting up"; :meth:`wait_ready` waits.
+        """
+        assert self.root is not None and self._process is None, "not halted"
+        self._spawn()
+        if wait:
+            self.wait_ready(timeout=timeout)
+
+    def wait_ready(self, *, timeout: float = 30.0) -> None:
+        """Wait until the server accepts connections (any thread)."""
+        if not self._wait_ready(timeout):
+            raise PostgresUnavailable(f"postgres did not become ready:\n{self.log()[-4000:]}")
 
     def stop(self) -> None:
         """Stop the server and delete the cluster (safe to call twice, or before start)."""
