@@ -16,14 +16,17 @@ import asyncio
 import csv
 import io
 import json
+import logging
 from pathlib import Path
 from typing import Any
 
 import httpx
+import pytest
 from conftest import make_client, make_settings
 from postgres_server import PostgresServer
 from server_process import TEST_TOKEN, ServerProcess, auth_headers
 from sqlalchemy import make_url
+from test_storage import record, session_row
 from websockets.sync.client import connect
 
 from protocol.messages import FrameMessage, HelloMessage, encode_message
@@ -31,6 +34,7 @@ from server.layouts import builtin_layout
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
 from server.replay import ReplayedPath, SessionClient, fetch_layout, replay_paths
 from server.sim.paths import WalkerParams, make_paths
+from server.storage import FrameRecorder, Store
 
 ENV = {"ARC_RDW_MAX_POSE_RATE_HZ": "1000000", "ARC_RDW_LOG_LEVEL": "info"}
 _INT_FIELDS = {"seq"}
@@ -197,3 +201,53 @@ def test_a_layout_description_holding_nul_is_refused_on_postgres_not_a_500(
             assert client.get("/v1/layouts/plain-room").json()["document"]["description"] == (
                 "plain"
             )
+
+
+def test_the_recorder_keeps_its_rows_while_postgres_is_away(
+    postgres_server: PostgresServer, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Postgres shut down and started again under a running recorder: no row is lost."""
+    database_url = postgres_server.create_database()
+    rows = [record("s-outage", seq) for seq in range(300)]
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        recorder = FrameRecorder(store, batch_size=50, flush_interval=0.1)
+        recorder.start()
+        try:
+            await store.insert_session(session_row("s-outage"))
+            for row in rows[:100]:
+                recorder.append(row)
+            await recorder.flush()
+            assert recorder.written == 100
+            await asyncio.to_thread(postgres_server.halt)
+            try:
+                for row in rows[100:200]:
+                    recorder.append(row)
+                    await asyncio.sleep(0.001)
+                await asyncio.sleep(0.3)  # a few retries fail meanwhile
+                assert (recorder.written, recorder.dropped) == (100, 0)
+                assert recorder.pending == 100
+                # Started again but not ready: "the database system is starting up".
+                postgres_server.resume(wait=False)
+                await asyncio.to_thread(postgres_server.wait_ready)
+            finally:
+                if not postgres_server.running():
+                    postgres_server.resume()
+            for row in rows[200:]:
+                recorder.append(row)
+            clock = asyncio.get_running_loop().time
+            deadline = clock() + 10
+            while recorder.written < 300 and clock() < deadline:
+                await asyncio.sleep(0.02)
+            assert (recorder.written, recorder.dropped, recorder.pending) == (300, 0, 0)
+            assert [r async for r in store.iter_frames("s-outage")] == rows
+        finally:
+            await recorder.stop()
+            await store.close()
+
+    with caplog.at_level(logging.WARNING, logger="server.storage.recorder"):
+        asyncio.run(scenario())
+    lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
+    assert lines[0].startswith("frame recorder: the database is unavailable"), lines
+    assert lines[-1].startswith("frame recorder: the database is available again"), lines

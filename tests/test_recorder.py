@@ -12,16 +12,20 @@ stopping the recorder writes everything, even mid-write. Tests taking
 from __future__ import annotations
 
 import asyncio
+import itertools
 import logging
 import random
+from pathlib import Path
 from typing import Any
 
 import pytest
 from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.exc import DBAPIError, OperationalError
 from test_storage import stored_on
 
 from protocol.messages import FrameMessage, PoseMessage
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
+from server.settings import Settings
 from server.storage import FrameRecorder, Store, chunks
 from server.storage.store import _ChunkInsert
 
@@ -251,6 +255,114 @@ class SlowStore(Store):
         await self.go.wait()
         await super().insert_frames(rows)
         self.batches.append(len(rows))
+
+
+class PostgresSaid(Exception):
+    """A driver error carrying a SQLSTATE, as asyncpg's (through SQLAlchemy) do."""
+
+    def __init__(self, sqlstate: str, message: str) -> None:
+        super().__init__(message)
+        self.sqlstate = sqlstate
+
+
+def sqlite_url(tmp_path: Path) -> str:
+    return Settings(data_dir=tmp_path).database_url
+
+
+class UnavailableStore(Store):
+    """A Store whose frame writes fail as an unavailable database does, ``failures`` times."""
+
+    def __init__(self, store: Store, failures: int, error: BaseException) -> None:
+        super().__init__(store.engine)
+        self.failures = failures
+        self.error = error
+        self.attempts: list[float] = []
+
+    async def insert_frames(self, rows: Any) -> None:
+        self.attempts.append(asyncio.get_running_loop().time())
+        if self.failures:
+            self.failures -= 1
+            raise self.error
+        await super().insert_frames(rows)
+
+
+@pytest.mark.parametrize(
+    "error",
+    [
+        ConnectionRefusedError(111, "Connection refused"),
+        TimeoutError(),
+        DBAPIError("INSERT ...", None, ConnectionResetError(), connection_invalidated=True),
+        OperationalError("INSERT ...", None, PostgresSaid("57P03", "the database is starting up")),
+        OperationalError("INSERT ...", None, PostgresSaid("53300", "too many connections")),
+    ],
+    ids=["refused", "timeout", "invalidated", "starting-up", "too-many-connections"],
+)
+def test_rows_wait_while_the_database_is_unavailable_and_are_written_after(
+    tmp_path: Path, error: BaseException, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Unavailable is not refused: nothing is dropped, and it retries per interval, not per pose.
+
+    The errors are faked here (on SQLite); test_postgres.py takes a real
+    Postgres server away under a recorder.
+    """
+    records = varied_records("s-away", 60, seed=12)
+
+    async def scenario(store: Store) -> None:
+        away = UnavailableStore(store, failures=2, error=error)
+        recorder = FrameRecorder(away, batch_size=10, flush_interval=0.1)
+        recorder.start()
+        try:
+            clock = asyncio.get_running_loop().time
+            began = clock()
+            for record in records:  # a full batch every 10 rows, while it fails
+                recorder.append(record)
+                await asyncio.sleep(0.005)
+            deadline = clock() + 10
+            while recorder.written < 60 and clock() < deadline:
+                await asyncio.sleep(0.01)
+            assert (recorder.written, recorder.dropped, recorder.pending) == (60, 0, 0)
+            # Two failures, then the catch-up; not an attempt per full batch appended.
+            failed = away.attempts[:3]
+            assert len(failed) == 3, away.attempts
+            assert all(b - a >= 0.095 for a, b in itertools.pairwise(failed)), away.attempts
+            assert failed[0] - began < 0.1
+            assert [exact(r) for r in await stored(store, "s-away")] == [exact(r) for r in records]
+        finally:
+            await recorder.stop()
+            await away.close()
+
+    with caplog.at_level(logging.WARNING, logger="server.storage.recorder"):
+        stored_on(sqlite_url(tmp_path), scenario, "s-away")
+    lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
+    assert len(lines) == 2, lines  # the second failure is within the log interval
+    assert lines[0].startswith("frame recorder: the database is unavailable (")
+    assert lines[0].endswith("rows wait in memory, retrying every 0.1 s")
+    assert lines[1].startswith("frame recorder: the database is available again")
+
+
+def test_an_unavailable_database_keeps_the_newest_rows_within_the_buffer(tmp_path: Path) -> None:
+    records = varied_records("s-gone", 50, seed=13)
+
+    async def scenario(store: Store) -> None:
+        away = UnavailableStore(store, failures=1_000, error=ConnectionRefusedError())
+        recorder = FrameRecorder(away, batch_size=5, flush_interval=60.0, max_buffer=20)
+        try:
+            for i, record in enumerate(records):
+                recorder.append(record)
+                if i % 5 == 4:
+                    await recorder.flush()  # fails: the rows go back, within max_buffer
+                assert recorder.pending <= 20
+            assert (recorder.written, recorder.dropped, recorder.pending) == (0, 30, 20)
+            away.failures = 0
+            await recorder.flush()
+            assert (recorder.written, recorder.pending) == (20, 0)
+            assert [exact(r) for r in await stored(store, "s-gone")] == [
+                exact(r) for r in records[30:]
+            ]
+        finally:
+            await away.close()
+
+    stored_on(sqlite_url(tmp_path), scenario, "s-gone")
 
 
 def test_stop_finishes_a_write_in_progress_and_writes_everything(database_url: str) -> None:

@@ -32,6 +32,15 @@ and logged, the first at once, then at most one line per
 drained. A batch the database refuses (a value the chunk format cannot store,
 rows recorded already) is dropped too, all of it, logged with its error,
 rather than retried forever.
+
+A database that is unavailable (Postgres restarting or shutting down, the
+network to it down: the connection refused, reset or timed out, see
+:func:`unavailable`) refuses nothing: the batch goes back to the front of
+the buffer, and the flusher tries again once per
+``flush_interval``, not once per pose, so rows wait in memory (within
+``max_buffer``) and are written when the database is back. That is logged
+as a warning at most once per ``_DROP_LOG_INTERVAL_S``, and once when a
+write succeeds again.
 """
 
 from __future__ import annotations
@@ -41,6 +50,8 @@ import logging
 import math
 import time
 from collections import deque
+
+from sqlalchemy.exc import DBAPIError
 
 from ..records import FrameRecord
 from .store import Store
@@ -53,6 +64,30 @@ logger = logging.getLogger(__name__)
 CATCH_UP_ROWS = 4096
 #: Seconds between two "buffer full" warnings.
 _DROP_LOG_INTERVAL_S = 5.0
+
+
+#: SQLSTATE classes (Postgres) of a database that is away or overloaded rather
+#: than refusing the rows: 08 connection exception, 53 insufficient resources
+#: (too many connections, disk full), 57P operator intervention (shutting
+#: down, starting up, "cannot connect now").
+_UNAVAILABLE_SQLSTATES = ("08", "53", "57P")
+
+
+def unavailable(exc: BaseException) -> bool:
+    """Whether ``exc`` says the database is unavailable, not that it refused the rows.
+
+    Connecting failed (the driver's OSError or TimeoutError: refused, reset,
+    no route, timed out), SQLAlchemy saw the connection drop
+    (``connection_invalidated``), or the server answered with one of
+    :data:`_UNAVAILABLE_SQLSTATES` (Postgres shutting down or starting up).
+    SQLite's errors are none of these: a batch it fails is dropped.
+    """
+    if isinstance(exc, DBAPIError):
+        if exc.connection_invalidated:
+            return True
+        sqlstate = getattr(exc.orig, "sqlstate", None)
+        return isinstance(sqlstate, str) and sqlstate.startswith(_UNAVAILABLE_SQLSTATES)
+    return isinstance(exc, OSError | TimeoutError)
 
 
 class FrameRecorder:
@@ -81,6 +116,11 @@ class FrameRecorder:
         self.dropped = 0
         self._unlogged_drops = 0
         self._last_drop_log = -math.inf
+        #: Set while the database is unavailable: the next background write
+        #: waits until this time (monotonic seconds).
+        self._retry_at: float | None = None
+        self._last_unavailable_log = -math.inf
+        self._stopped = asyncio.Event()
 
     @property
     def pending(self) -> int:
@@ -119,22 +159,30 @@ class FrameRecorder:
         """Start the background flusher (call from a running event loop)."""
         if self._task is None:
             self._stopping = False
+            self._stopped.clear()
             self._task = asyncio.create_task(self._run(), name="frame-recorder")
 
     async def stop(self) -> None:
         """Stop the flusher and write everything still buffered.
 
         A write in progress is finished, not cancelled: cancelling it would
-        lose its batch, which is already out of the buffer.
+        lose its batch, which is already out of the buffer. Rows left because
+        the database is unavailable stay in the buffer, and are logged.
         """
         if self._task is not None:
             self._stopping = True
+            self._stopped.set()
             self._wake.set()
             try:
                 await self._task
             finally:
                 self._task = None
         await self.flush()
+        if self._buffer:  # the database is unavailable: nothing more can be done
+            logger.error(
+                "frame recorder: stopped with %d rows not written (the database is unavailable)",
+                len(self._buffer),
+            )
 
     async def flush(self) -> None:
         """Write every row buffered now (rows appended meanwhile may wait)."""
@@ -163,18 +211,61 @@ class FrameRecorder:
                 owed -= len(batch)
                 try:
                     await self._store.insert_frames(batch)
-                except Exception:
+                except Exception as exc:
+                    if unavailable(exc):
+                        self._put_back(batch, exc)
+                        break
                     # A failed batch must not wedge the recorder or retry forever.
                     self.dropped += len(batch)
                     logger.exception("frame recorder: dropped a batch of %d rows", len(batch))
                 else:
                     self.written += len(batch)
+                    if self._retry_at is not None:
+                        self._retry_at = None
+                        logger.warning(
+                            "frame recorder: the database is available again (%d rows waiting)",
+                            len(buffer),
+                        )
             if self._unlogged_drops and len(buffer) < self._batch_size:
                 # Caught up after an overflow: report the drops not logged yet.
                 self._log_drops(time.monotonic())
 
+    def _put_back(self, batch: list[FrameRecord], exc: BaseException) -> None:
+        """Return a batch the database was unavailable for to the buffer's front."""
+        buffer = self._buffer
+        buffer.extendleft(reversed(batch))
+        while len(buffer) > self.max_buffer:  # the newest rows are kept, as in append
+            buffer.popleft()
+            self._dropped_oldest()
+        now = time.monotonic()
+        self._retry_at = now + self._interval
+        if now - self._last_unavailable_log >= _DROP_LOG_INTERVAL_S:
+            self._last_unavailable_log = now
+            # The driver's error, not SQLAlchemy's (which quotes the statement and its rows).
+            cause = exc.orig if isinstance(exc, DBAPIError) and exc.orig is not None else exc
+            logger.warning(
+                "frame recorder: the database is unavailable (%s: %s); %d rows wait in memory, "
+                "retrying every %g s",
+                type(cause).__name__,
+                cause,
+                len(buffer),
+                self._interval,
+            )
+
     async def _run(self) -> None:
         while not self._stopping:
+            retry_at = self._retry_at
+            if retry_at is not None and (delay := retry_at - time.monotonic()) > 0:
+                # The database was unavailable: try again after flush_interval,
+                # not at every pose appended meanwhile.
+                try:
+                    await asyncio.wait_for(self._stopped.wait(), timeout=delay)
+                except TimeoutError:
+                    pass
+                else:
+                    break
+                await self._write(everything=True)
+                continue
             try:
                 await asyncio.wait_for(self._wake.wait(), timeout=self._interval)
             except TimeoutError:
