@@ -19,8 +19,8 @@ from sqlalchemy.exc import ArgumentError
 
 __all__ = ["MIN_TOKEN_LENGTH", "SUPPORTED_DATABASE_DRIVERS", "LogLevel", "Settings"]
 
-#: Database URL schemes the storage layer is written for. asyncpg is not a
-#: dependency: a Postgres deployment installs it (``pip install asyncpg``).
+#: Database URL schemes the storage layer is written for (and tested on). asyncpg
+#: is an extra: a Postgres deployment installs ``arc-rdw[postgres]``.
 SUPPORTED_DATABASE_DRIVERS = ("sqlite+aiosqlite", "postgresql+asyncpg")
 
 LogLevel = Literal["critical", "error", "warning", "info", "debug", "trace"]
@@ -51,7 +51,7 @@ class Settings(BaseSettings):
         default="",
         description=(
             "SQLAlchemy async URL; empty means sqlite+aiosqlite:///<data_dir>/arc-rdw.db. "
-            "postgresql+asyncpg://user:password@host/db works once asyncpg is installed."
+            "postgresql+asyncpg://user:password@host/db needs pip install 'arc-rdw[postgres]'."
         ),
     )
     log_level: LogLevel = Field(default="info", description="Server log level.")

@@ -315,7 +315,7 @@ def test_missing_driver_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> N
     # Whether or not asyncpg is installed here: None in sys.modules makes its
     # import fail exactly as a missing package does (ModuleNotFoundError).
     monkeypatch.setitem(sys.modules, "asyncpg", None)
-    with pytest.raises(StorageError, match="pip install asyncpg"):
+    with pytest.raises(StorageError, match=r"'asyncpg' driver.*pip install 'arc-rdw\[postgres\]'"):
         require_driver("postgresql+asyncpg://arc:secret@db.example/arc")
     require_driver("sqlite+aiosqlite:///x.db")
 

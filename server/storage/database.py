@@ -58,9 +58,10 @@ def require_driver(database_url: str) -> None:
     try:
         make_url(database_url).get_dialect().import_dbapi()
     except ModuleNotFoundError as exc:
+        install = "'arc-rdw[postgres]'" if exc.name == "asyncpg" else exc.name
         raise StorageError(
             f"the database URL needs the {exc.name!r} driver, which is not installed "
-            f"(pip install {exc.name})"
+            f"(pip install {install})"
         ) from exc
 
 
