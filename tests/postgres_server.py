@@ -2,9 +2,10 @@
 
 :class:`PostgresServer` runs ``initdb`` into a fresh temporary directory and
 then ``postgres`` itself, as a child process, listening on 127.0.0.1 on a free
-port with its unix socket in that directory, trust authentication and
-durability switched off (``fsync``, ``synchronous_commit`` and
-``full_page_writes``: the cluster is deleted at the end, a crash loses
+port with its unix socket in that directory, trust authentication, an ICU
+``en-US`` collation (as a deployment's database would sort text, not as
+SQLite does) and durability switched off (``fsync``, ``synchronous_commit``
+and ``full_page_writes``: the cluster is deleted at the end, a crash loses
 nothing of value). :meth:`PostgresServer.create_database` makes an empty
 database and returns its ``postgresql+asyncpg://`` URL, so every test starts
 from nothing. :meth:`PostgresServer.stop` shuts the server down (fast, then
@@ -177,6 +178,23 @@ class PostgresServer:
                 f"{args[0]} failed (exit {process.returncode}):\n{process.stdout}{process.stderr}"
             )
 
+    def _initdb(self, timeout: float) -> None:
+        """The cluster, collating as ICU ``en-US`` (Postgres 15 on), else as ``C``.
+
+        A linguistic collation, as a deployment's database usually has, so a
+        query whose order depends on it differs here from SQLite's.
+        """
+        base = ["initdb", "-D", str(self.data_dir), "-U", POSTGRES_USER, "--auth=trust"]
+        base += ["-E", "UTF8", "--locale=C", "--no-sync", "--no-instructions"]
+        try:
+            self._run(*base, "--locale-provider=icu", "--icu-locale=en-US", timeout=timeout)
+        except PostgresUnavailable as exc:
+            if "icu" not in str(exc).lower() and "locale-provider" not in str(exc):
+                raise
+            # An older server, or one built without ICU.
+            shutil.rmtree(self.data_dir, ignore_errors=True)
+            self._run(*base, timeout=timeout)
+
     # ------------------------------------------------------ start and stop
     def start(self, *, timeout: float = 30.0, attempts: int = 3) -> PostgresServer:
         """initdb, start, wait until it accepts connections, create ``arc_rdw``."""
@@ -189,13 +207,7 @@ class PostgresServer:
             if self._as_postgres:
                 for path in (self.root, self.socket_dir):
                     os.chown(path, self._uid, self._gid)
-            self._run(
-                "initdb",
-                *("-D", str(self.data_dir), "-U", POSTGRES_USER, "--auth=trust"),
-                *("-E", "UTF8", "--locale=C", "--locale-provider=icu", "--icu-locale=en-US"),
-                *("--no-sync", "--no-instructions"),
-                timeout=timeout,
-            )
+            self._initdb(timeout)
             for attempt in range(attempts):
                 self.port = free_port()
                 if self._launch(timeout):
