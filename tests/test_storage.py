@@ -1,26 +1,43 @@
-"""Settings and storage: URLs, SQLite's WAL mode, the tables, recordings stored as chunks."""
+"""Settings and storage: URLs, SQLite's WAL mode, the tables, recordings stored as chunks.
+
+Tests taking ``database_url`` run twice: on a SQLite file and on a real
+Postgres database (``tests/postgres_server.py``).
+"""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 import math
 import sqlite3
 import struct
 import sys
 from collections.abc import Awaitable, Callable
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta, timezone
+from itertools import chain
 from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
-from sqlalchemy import text
+from sqlalchemy import inspect, make_url, text
 from sqlalchemy.exc import IntegrityError
+from sqlalchemy.ext.asyncio import create_async_engine
 
 from server.records import FrameRecord
 from server.settings import Settings
-from server.storage import FrameRecorder, SessionRow, StorageError, Store, chunks, require_driver
+from server.storage import (
+    DuplicateLayout,
+    FrameRecorder,
+    LayoutRow,
+    SessionRow,
+    StorageError,
+    Store,
+    chunks,
+    require_driver,
+    sqlite_path,
+)
 from server.storage import store as store_module
 
 
@@ -91,13 +108,23 @@ def session_row(session_id: str) -> SessionRow:
     )
 
 
-def test_store_round_trip_and_batched_recorder(tmp_path: Path) -> None:
+def test_sqlite_is_opened_in_wal_mode(tmp_path: Path) -> None:
     async def scenario() -> None:
         store = await Store.open(Settings(data_dir=tmp_path).database_url)
         try:
             async with store.engine.connect() as connection:
                 mode = (await connection.execute(text("PRAGMA journal_mode"))).scalar()
             assert mode == "wal"
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def test_store_round_trip_and_batched_recorder(database_url: str) -> None:
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
             await store.insert_session(session_row("s-1"))
             recorder = FrameRecorder(store, batch_size=10, flush_interval=60.0)
             recorder.start()
@@ -123,9 +150,9 @@ def test_store_round_trip_and_batched_recorder(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
-def test_recorder_caps_its_buffer(tmp_path: Path) -> None:
+def test_recorder_caps_its_buffer(database_url: str) -> None:
     async def scenario() -> None:
-        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        store = await Store.open(database_url)
         try:
             await store.insert_session(session_row("s-2"))
             recorder = FrameRecorder(store, batch_size=5, flush_interval=60.0, max_buffer=8)
@@ -140,21 +167,167 @@ def test_recorder_caps_its_buffer(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
+def layout_row(name: str, *, digest: str = "d" * 64, at: datetime | None = None) -> LayoutRow:
+    at = at or datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
+    return LayoutRow(
+        name=name,
+        document=json.dumps({"name": name}),
+        digest=digest,
+        description=f"layout {name} é ✓",  # not only ASCII
+        builtin=False,
+        created_at=at,
+        updated_at=at,
+    )
+
+
+def test_layouts_crud(database_url: str) -> None:
+    created = datetime(2026, 1, 2, 3, 4, 5, 678901, tzinfo=UTC)
+    later = datetime(2026, 2, 3, 4, 5, 6, 1, tzinfo=timezone(timedelta(hours=2)))
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            assert await store.list_layouts() == []
+            for name in ("room-b", "Room-A", "room-a"):
+                await store.insert_layout(layout_row(name, at=created))
+            with pytest.raises(DuplicateLayout, match="'room-a' exists"):
+                await store.insert_layout(layout_row("room-a"))
+            # The failed insert left the store usable and the first row as it was.
+            assert [r.name for r in await store.list_layouts()] == ["Room-A", "room-a", "room-b"]
+            got = await store.get_layout("room-a")
+            assert got is not None
+            assert (got.document, got.description, got.builtin) == (
+                '{"name": "room-a"}',
+                "layout room-a é ✓",
+                False,
+            )
+            assert got.created_at == created and got.created_at.tzinfo is not None
+            assert await store.get_layout("no-such") is None
+
+            updated = await store.update_layout(
+                "room-a", document="{}", digest="e" * 64, description="moved", updated_at=later
+            )
+            assert updated is not None and updated.updated_at == later
+            assert (
+                await store.update_layout(
+                    "no-such", document="{}", digest="e" * 64, description="", updated_at=later
+                )
+                is None
+            )
+            got = await store.get_layout("room-a")
+            assert got is not None
+            assert (got.document, got.digest, got.description) == ("{}", "e" * 64, "moved")
+            assert (got.created_at, got.updated_at) == (created, later)
+            assert got.updated_at.utcoffset() == timedelta(0)  # read back as UTC
+
+            # upsert: a new row, then a changed one keeps its created_at.
+            await store.upsert_layout(layout_row("built-in", at=created))
+            changed = layout_row("built-in", digest="f" * 64, at=later)
+            changed.builtin = True
+            await store.upsert_layout(changed)
+            got = await store.get_layout("built-in")
+            assert got is not None
+            assert (got.digest, got.builtin, got.created_at, got.updated_at) == (
+                "f" * 64,
+                True,
+                created,
+                later,
+            )
+
+            assert await store.delete_layout("room-b") is True
+            assert await store.delete_layout("room-b") is False
+            names = [r.name for r in await store.list_layouts()]
+            assert names == ["Room-A", "built-in", "room-a"]
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def test_sessions_are_listed_newest_first_and_completed_once(database_url: str) -> None:
+    base = datetime(2026, 3, 4, 5, 6, 7, tzinfo=UTC)
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            assert await store.list_sessions(limit=10, offset=0) == ([], 0)
+            starts = {"s-1": 0, "s-2": 2, "s-3": 1, "s-4": 2}  # s-2 and s-4 at the same time
+            for session_id, minutes in starts.items():
+                row = session_row(session_id)
+                row.started_at = base + timedelta(minutes=minutes)
+                row.client_name, row.client_address = "Quest ✓", "[::1]:50123"
+                await store.insert_session(row)
+            with pytest.raises(IntegrityError):
+                await store.insert_session(session_row("s-1"))
+            rows, total = await store.list_sessions(limit=10, offset=0)
+            assert total == 4
+            assert [r.id for r in rows] == ["s-4", "s-2", "s-3", "s-1"]  # ties: id, descending
+            rows, total = await store.list_sessions(limit=2, offset=1)
+            assert ([r.id for r in rows], total) == (["s-2", "s-3"], 4)
+            rows, total = await store.list_sessions(limit=5, offset=1_000_000_000)
+            assert (rows, total) == ([], 4)
+
+            ended = base + timedelta(hours=1, microseconds=7)
+            await store.end_session("s-3", ended_at=ended, reason="x" * 400, frame_count=12)
+            await store.end_session("s-3", ended_at=base, reason="again", frame_count=99)
+            await store.end_session("no-such", ended_at=base, reason="bye", frame_count=0)
+            row = await store.get_session("s-3")
+            assert row is not None
+            assert (row.ended_at, row.end_reason, row.frame_count) == (ended, "x" * 300, 12)
+            assert (row.client_name, row.client_address) == ("Quest ✓", "[::1]:50123")
+            assert row.started_at == base + timedelta(minutes=1)
+            open_row = await store.get_session("s-1")
+            assert open_row is not None
+            assert (open_row.ended_at, open_row.end_reason) == (None, None)
+            assert await store.get_session("no-such") is None
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
+def test_a_client_address_longer_than_its_column_does_not_stop_a_session(
+    database_url: str,
+) -> None:
+    """Behind a proxy the address is X-Forwarded-For's, of any length; Postgres
+    enforces VARCHAR(64) and would refuse the row (SQLite stores it whole)."""
+    address = "proxy-said-" + "x" * 80 + ":0"
+
+    async def scenario() -> None:
+        store = await Store.open(database_url)
+        try:
+            row = session_row("s-far")
+            row.client_address = address
+            await store.insert_session(row)
+            stored = await store.get_session("s-far")
+            assert stored is not None
+            if database_url.startswith("sqlite"):
+                assert stored.client_address == address
+            else:
+                assert stored.client_address == address[:64]
+        finally:
+            await store.close()
+
+    asyncio.run(scenario())
+
+
 def test_missing_driver_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     # Whether or not asyncpg is installed here: None in sys.modules makes its
     # import fail exactly as a missing package does (ModuleNotFoundError).
     monkeypatch.setitem(sys.modules, "asyncpg", None)
-    with pytest.raises(StorageError, match="pip install asyncpg"):
+    with pytest.raises(StorageError, match=r"'asyncpg' driver.*pip install 'arc-rdw\[postgres\]'"):
         require_driver("postgresql+asyncpg://arc:secret@db.example/arc")
     require_driver("sqlite+aiosqlite:///x.db")
 
 
 # ------------------------------------------------------------- recordings
-def stored_on(tmp_path: Path, scenario: Callable[[Store], Awaitable[None]], *sessions: str) -> None:
-    """Run ``scenario`` on a Store over a real SQLite file holding ``sessions``."""
+def stored_on(
+    database_url: str, scenario: Callable[[Store], Awaitable[None]], *sessions: str
+) -> None:
+    """Run ``scenario`` on a Store over ``database_url`` (a fixture's) holding ``sessions``."""
 
     async def run() -> None:
-        store = await Store.open(Settings(data_dir=tmp_path).database_url)
+        store = await Store.open(database_url)
         try:
             for session_id in sessions:
                 await store.insert_session(session_row(session_id))
@@ -200,7 +373,7 @@ def every_kind_of_record(session_id: str, *, nan: bool = True) -> list[FrameReco
     return out
 
 
-def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
+def test_a_recording_reads_back_bit_for_bit(database_url: str) -> None:
     rows = every_kind_of_record("s-bits")
     assert {r.reset_state for r in rows} == set(chunks.RESET_STATES)
 
@@ -211,7 +384,7 @@ def test_a_recording_reads_back_bit_for_bit(tmp_path: Path) -> None:
         assert all(type(r) is FrameRecord for r in got)
         assert [r async for r in store.iter_frames("no-such-session")] == []
 
-    stored_on(tmp_path, scenario, "s-bits")
+    stored_on(database_url, scenario, "s-bits")
 
 
 def test_the_sqlalchemy_path_stores_the_same(tmp_path: Path) -> None:
@@ -233,7 +406,7 @@ def test_the_sqlalchemy_path_stores_the_same(tmp_path: Path) -> None:
     asyncio.run(scenario())
 
 
-def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
+def test_interleaved_sessions_are_one_chunk_each(database_url: str) -> None:
     sessions = {name: [record(name, seq) for seq in range(40)] for name in ("s-a", "s-b", "s-c")}
     batch = [r for rows in zip(*sessions.values(), strict=True) for r in rows]  # a, b, c, a, b, ...
 
@@ -254,11 +427,11 @@ def test_interleaved_sessions_are_one_chunk_each(tmp_path: Path) -> None:
             ).all()
         assert [tuple(c) for c in counts] == [("s-a", 1, 40), ("s-b", 1, 40), ("s-c", 1, 40)]
 
-    stored_on(tmp_path, scenario, *sessions)
+    stored_on(database_url, scenario, *sessions)
 
 
 def test_a_long_recording_reads_back_in_order_across_pages(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    database_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # Small pages, so few rows cross many page and lookup boundaries.
     monkeypatch.setattr(store_module, "_FRAME_PAGE", 50)
@@ -275,11 +448,11 @@ def test_a_long_recording_reads_back_in_order_across_pages(
         assert [r.seq for r in got] == list(range(len(rows)))
         assert got == rows
 
-    stored_on(tmp_path, scenario, "s-long")
+    stored_on(database_url, scenario, "s-long")
 
 
 def test_rows_written_out_of_order_read_back_in_seq_order(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    database_url: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(store_module, "_FRAME_PAGE", 10)
     rows = [record("s-mixed", seq) for seq in range(100)]
@@ -291,10 +464,10 @@ def test_rows_written_out_of_order_read_back_in_seq_order(
         got = [r.seq async for r in store.iter_frames("s-mixed")]
         assert got == [*range(100), 101, 120, 150]
 
-    stored_on(tmp_path, scenario, "s-mixed")
+    stored_on(database_url, scenario, "s-mixed")
 
 
-def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) -> None:
+def test_writing_a_stored_chunk_again_fails_and_changes_nothing(database_url: str) -> None:
     rows = [record("s-dup", seq) for seq in range(10)]
 
     async def scenario(store: Store) -> None:
@@ -310,10 +483,10 @@ def test_writing_a_stored_chunk_again_fails_and_changes_nothing(tmp_path: Path) 
         with pytest.raises(IntegrityError):  # the session must exist
             await store.insert_frames([record("s-unknown", 0)])
 
-    stored_on(tmp_path, scenario, "s-dup", "s-other")
+    stored_on(database_url, scenario, "s-dup", "s-other")
 
 
-def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_path: Path) -> None:
+def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(database_url: str) -> None:
     """More chunks than one SQLite statement takes (166) still form one transaction."""
     names = [f"s-{i:03}" for i in range(200)]
     first = [record(name, seq) for seq in range(2) for name in names]
@@ -329,7 +502,7 @@ def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_pat
         for name in (names[0], names[-1]):
             assert [r.seq async for r in store.iter_frames(name)] == [0, 1, 2, 3]
 
-    stored_on(tmp_path, scenario, *names)
+    stored_on(database_url, scenario, *names)
 
 
 @pytest.mark.parametrize(
@@ -348,7 +521,7 @@ def test_a_call_with_hundreds_of_sessions_is_written_whole_or_not_at_all(tmp_pat
     ],
 )
 def test_a_value_that_would_not_read_back_is_refused(
-    tmp_path: Path, change: dict[str, object], message: str
+    database_url: str, change: dict[str, object], message: str
 ) -> None:
     good = [record("s-ok", seq) for seq in range(5)]
     bad = record("s-ok", 5)._replace(**change)
@@ -358,10 +531,10 @@ def test_a_value_that_would_not_read_back_is_refused(
             await store.insert_frames([*good, bad])
         assert [r async for r in store.iter_frames("s-ok")] == []  # nothing of the call written
 
-    stored_on(tmp_path, scenario, "s-ok")
+    stored_on(database_url, scenario, "s-ok")
 
 
-def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
+def test_a_chunk_of_an_unknown_format_is_not_misread(database_url: str) -> None:
     async def scenario(store: Store) -> None:
         await store.insert_frames([record("s-new", seq) for seq in range(3)])
         async with store.engine.begin() as connection:
@@ -369,7 +542,7 @@ def test_a_chunk_of_an_unknown_format_is_not_misread(tmp_path: Path) -> None:
         with pytest.raises(chunks.ChunkError, match="format 99 is not known"):
             _ = [r async for r in store.iter_frames("s-new")]
 
-    stored_on(tmp_path, scenario, "s-new")
+    stored_on(database_url, scenario, "s-new")
 
 
 def unsigned_zeros(r: FrameRecord) -> FrameRecord:
@@ -377,7 +550,8 @@ def unsigned_zeros(r: FrameRecord) -> FrameRecord:
 
 
 #: The tables of a database written before recordings were chunked, as that
-#: version's SQLAlchemy models created them on SQLite.
+#: version's SQLAlchemy models created them on SQLite; on Postgres the same
+#: with ``TIMESTAMP WITH TIME ZONE`` for ``DATETIME`` (see legacy_schema).
 LEGACY_SCHEMA = """
 CREATE TABLE sessions (
     id VARCHAR(64) NOT NULL, layout_name VARCHAR(64) NOT NULL,
@@ -409,58 +583,106 @@ LEGACY_COLUMNS = [
 ]
 
 
-def legacy_database(path: Path, frames: dict[str, list[FrameRecord]]) -> None:
-    """A database file as the per-row version left it, with ``frames`` recorded."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with contextlib.closing(sqlite3.connect(path)) as db:
-        db.executescript(LEGACY_SCHEMA)
-        for session_id, rows in frames.items():
-            db.execute(
+def legacy_schema(dialect: str) -> str:
+    """LEGACY_SCHEMA as the per-row version's models created it on ``dialect``."""
+    if dialect == "sqlite":
+        return LEGACY_SCHEMA
+    return LEGACY_SCHEMA.replace("DATETIME", "TIMESTAMP WITH TIME ZONE")
+
+
+def legacy_database(database_url: str, frames: dict[str, list[FrameRecord]]) -> None:
+    """A database as the per-row version left it, with ``frames`` recorded.
+
+    Written with the bare driver (sqlite3, asyncpg), not with the code under test.
+    """
+    url = make_url(database_url)
+    sessions = [(session_id, "0" * 64, len(rows)) for session_id, rows in frames.items()]
+    values = [tuple(getattr(r, name) for name in LEGACY_COLUMNS) for r in chain(*frames.values())]
+    columns = ", ".join(LEGACY_COLUMNS)
+    path = sqlite_path(url)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with contextlib.closing(sqlite3.connect(path)) as db:
+            db.executescript(legacy_schema("sqlite"))
+            db.executemany(
                 "INSERT INTO sessions VALUES (?, 'paper-a', ?, 'arc', '{}', 0.0, 0.0, 0.0, "
                 "NULL, NULL, NULL, NULL, '2026-01-02 03:04:05.000000', NULL, NULL, ?)",
-                (session_id, "0" * 64, len(rows)),
+                sessions,
             )
             placeholders = ", ".join("?" * len(LEGACY_COLUMNS))
-            db.executemany(
-                f"INSERT INTO frames ({', '.join(LEGACY_COLUMNS)}) VALUES ({placeholders})",
-                [tuple(getattr(r, name) for name in LEGACY_COLUMNS) for r in rows],
-            )
-        db.commit()
+            db.executemany(f"INSERT INTO frames ({columns}) VALUES ({placeholders})", values)
+            db.commit()
+        return
+
+    async def postgres() -> None:
+        import asyncpg
+
+        db = await asyncpg.connect(
+            host=url.host, port=url.port, user=url.username, database=url.database, timeout=10
+        )
+        try:
+            async with db.transaction():
+                await db.execute(legacy_schema("postgresql"))
+                await db.executemany(
+                    "INSERT INTO sessions VALUES ($1, 'paper-a', $2, 'arc', '{}', 0.0, 0.0, 0.0, "
+                    "NULL, NULL, NULL, NULL, $4, NULL, NULL, $3)",
+                    [(*row, datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC)) for row in sessions],
+                )
+                placeholders = ", ".join(f"${i + 1}" for i in range(len(LEGACY_COLUMNS)))
+                await db.executemany(
+                    f"INSERT INTO frames ({columns}) VALUES ({placeholders})", values
+                )
+        finally:
+            await db.close()
+
+    asyncio.run(postgres())
+
+
+async def table_names(database_url: str) -> set[str]:
+    """The tables in the database, looked at without opening a Store (which converts)."""
+    engine = create_async_engine(database_url)
+    try:
+        async with engine.connect() as connection:
+            return set(await connection.run_sync(lambda c: inspect(c).get_table_names()))
+    finally:
+        await engine.dispose()
 
 
 def test_a_legacy_per_row_recording_is_converted_on_opening(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
+    database_url: str, caplog: pytest.LogCaptureFixture
 ) -> None:
-    settings = Settings(data_dir=tmp_path)
+    on_sqlite = database_url.startswith("sqlite")
     frames = {
         "s-old": [
-            *every_kind_of_record("s-old", nan=False),
+            # A Postgres float column holds NaN; a SQLite one cannot.
+            *every_kind_of_record("s-old", nan=not on_sqlite),
             *(record("s-old", 2**51 + i) for i in range(5000)),
         ],
         "s-older": [record("s-older", seq) for seq in range(3)],
         "s-empty": [],
     }
-    legacy_database(tmp_path / "arc-rdw.db", frames)
-    # What the per-row table kept: SQLite stores a NaN as NULL (so it never held
-    # one) and reads -0.0 back as 0.0; everything else it kept exactly.
-    for rows in frames.values():
-        rows[:] = [unsigned_zeros(r) for r in rows]
+    legacy_database(database_url, frames)
+    if on_sqlite:
+        # What the per-row table kept: SQLite stores a NaN as NULL (so it never
+        # held one) and reads -0.0 back as 0.0; everything else it kept exactly.
+        # Postgres kept every value bit for bit, and so must the conversion.
+        for rows in frames.values():
+            rows[:] = [unsigned_zeros(r) for r in rows]
 
     async def scenario() -> None:
         with caplog.at_level(logging.INFO, logger="server.storage.legacy"):
-            store = await Store.open(settings.database_url)
+            store = await Store.open(database_url)
         try:
             for session_id, rows in frames.items():
                 got = [r async for r in store.iter_frames(session_id)]
                 assert [bits(r) for r in got] == [bits(r) for r in rows]
                 row = await store.get_session(session_id)
                 assert row is not None and row.frame_count == len(rows)
-            async with store.engine.connect() as connection:
-                tables = (await connection.execute(text("SELECT name FROM sqlite_master"))).all()
-            assert "frames" not in {t[0] for t in tables}
+                assert row.started_at == datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC)
         finally:
             await store.close()
-        store = await Store.open(settings.database_url)  # opening again changes nothing
+        assert await table_names(database_url) == {"layouts", "sessions", "frame_chunks"}
+        store = await Store.open(database_url)  # opening again changes nothing
         try:
             assert len([r async for r in store.iter_frames("s-old")]) == len(frames["s-old"])
         finally:
@@ -471,16 +693,27 @@ def test_a_legacy_per_row_recording_is_converted_on_opening(
     assert lines == ["converted the legacy frames table: 5009 frame rows into 3 chunks"]
 
 
-def test_a_legacy_recording_that_cannot_be_converted_is_left_as_it_was(tmp_path: Path) -> None:
+def test_a_legacy_recording_that_cannot_be_converted_is_left_as_it_was(database_url: str) -> None:
     rows = [record("s-odd", seq) for seq in range(10)]
     rows[7] = rows[7]._replace(reset_state="sideways")
-    legacy_database(tmp_path / "arc-rdw.db", {"s-odd": rows})
+    legacy_database(database_url, {"s-odd": rows})
 
     async def scenario() -> None:
         with pytest.raises(StorageError, match="reset_state 'sideways'"):
-            await Store.open(Settings(data_dir=tmp_path).database_url)
+            await Store.open(database_url)
+        engine = create_async_engine(database_url)
+        try:
+            async with engine.connect() as connection:
+                count = "SELECT count(*) FROM frames"
+                assert (await connection.execute(text(count))).scalar() == 10
+        finally:
+            await engine.dispose()
+        tables = await table_names(database_url)
+        if database_url.startswith("sqlite"):
+            # pysqlite runs CREATE TABLE outside the transaction: the new
+            # tables stay, empty; the recording is untouched.
+            assert tables == {"layouts", "sessions", "frames", "frame_chunks"}
+        else:  # Postgres rolls the whole opening back, tables and all
+            assert tables == {"sessions", "frames"}
 
     asyncio.run(scenario())
-    with contextlib.closing(sqlite3.connect(tmp_path / "arc-rdw.db")) as db:
-        assert db.execute("SELECT count(*) FROM frames").fetchone() == (10,)
-        assert db.execute("SELECT count(*) FROM frame_chunks").fetchone() == (0,)
