@@ -21,6 +21,12 @@ Printed per part, the median over ``--runs``:
   as in a server with 100 headsets: a batch then holds about 2.6 rows of
   each, one chunk apiece.
 * ``total``: of + append + write 256, what one recorded pose costs.
+* ``packed 100``: what the live server does instead: the rows of 100
+  interleaved sessions as :class:`~server.records.FrameRows` (the live
+  session packs each batch step's rows into one array, see
+  ``server.live.advance_sessions``; that packing is in ``live_step.py``'s
+  step), handed to ``FrameRecorder.extend`` 72 rows at a time (a batch at
+  100 headsets, 8 ms apart) and written 256 at a time.
 
 History on the same shared 2-core machine (medians of 7 runs; two runs of
 each, alternating, so the spread is the machine's load):
@@ -49,7 +55,7 @@ building records from pydantic messages, untouched by the change.
 
 Then the overload check, per rate in ``--rate``: rows arrive at that rate for
 ``--seconds`` through the recorder with the server's default settings
-(batch 256, 0.5 s, cap 100,000), on an event loop that also spends
+(batch 1024, 0.5 s, cap 100,000), on an event loop that also spends
 ``--engine-us`` of CPU per row standing in for the engine, in bursts of at
 most 100 rows between turns of the loop. Prints the rate reached, rows
 dropped, the largest backlog and the one at the end (a backlog that grows
@@ -74,7 +80,7 @@ from pathlib import Path
 from typing import Any
 
 from protocol.messages import FrameMessage, PoseMessage
-from server.records import FrameRecord
+from server.records import FrameRecord, FrameRows
 from server.storage import FrameRecorder, SessionRow, Store
 
 SESSION = "bench-session"
@@ -203,8 +209,32 @@ async def one_run(path: Path_, data: list[Any], directory: Path, run: int) -> di
         result[f"256 x {SESSIONS}"] = await write_in_batches(path, store, mixed)
     finally:
         await store.close()
+
+    # What the live server hands the recorder: each batch step's rows packed
+    # (FrameRows, a batch of 72 rows at 100 headsets and 8 ms between batches).
+    packed = FrameRows.of(mixed)
+    store = await open_store(directory, f"{path.name}-{run}-d.db", sessions=SESSIONS)
+    try:
+        result[f"packed {SESSIONS}"] = await write_packed(store, packed)
+    finally:
+        await store.close()
     result["total"] = result["of"] + result["append"] + result["write 256"]
     return result
+
+
+async def write_packed(store: Store, rows: FrameRows, step: int = 72) -> float:
+    """µs of CPU per row to extend the recorder by ``step`` packed rows and write 256 at a time."""
+    recorder = FrameRecorder(store, batch_size=256, max_buffer=len(rows))
+    spent = 0.0
+    for start in range(0, len(rows), 256):
+        stop = min(start + 256, len(rows))
+        c0 = time.process_time()
+        for at in range(start, stop, step):
+            recorder.extend(rows[at : min(at + step, stop)])
+        await recorder.flush()
+        spent += time.process_time() - c0
+    assert recorder.written == len(rows) and recorder.dropped == 0
+    return per_row(spent, len(rows))
 
 
 def spin(seconds: float) -> None:
@@ -221,7 +251,7 @@ async def overload(
     """Rows at ``rate``/s through the recorder with the server's defaults."""
     store = await open_store(directory, f"{path.name}-overload-{rate:.0f}.db")
     try:
-        recorder = path.recorder(path.store(store))  # batch 256, 0.5 s, cap 100,000
+        recorder = path.recorder(path.store(store))  # batch 1024, 0.5 s, cap 100,000
         recorder.start()
         of = path.of
         produced = 0
@@ -266,7 +296,15 @@ def main() -> None:
     parser.add_argument("--engine-us", type=float, default=50.0)
     args = parser.parse_args()
     data = inputs(args.rows)
-    parts = ("of", "append", "write 256", "write 4096", f"256 x {SESSIONS}", "total")
+    parts = (
+        "of",
+        "append",
+        "write 256",
+        "write 4096",
+        f"256 x {SESSIONS}",
+        "total",
+        f"packed {SESSIONS}",
+    )
 
     async def run_all() -> None:
         with tempfile.TemporaryDirectory(prefix="arc-rdw-bench-") as tmp:

@@ -127,7 +127,13 @@ class Settings(BaseSettings):
         ),
     )
     recording_batch_size: int = Field(
-        default=256, ge=1, le=100_000, description="Frame rows written per database batch."
+        default=1024,
+        ge=1,
+        le=100_000,
+        description=(
+            "Frame rows written per database batch (a chunk per session in it: fewer, "
+            "longer chunks cost less per row; recording_flush_interval_ms bounds the wait)."
+        ),
     )
     step_interval_ms: float = Field(
         default=2.0,

@@ -21,11 +21,11 @@ flushed before the database is closed, and :meth:`FrameRecorder.stop` lets a
 write in progress finish instead of cancelling it.
 
 Memory bound: at most ``max_buffer`` rows wait in memory (plus the batch being
-written, and its packed chunks at 155 bytes a row). A row is a
-packed row of :class:`~server.records.FrameRows`, 155 bytes plus a reference to
-its session id (a single :class:`~server.records.FrameRecord` is about
-0.7 kB), so the default 100,000 rows is some 16 MB, ten seconds of a server taking 10,000
-poses a second. A server that steps poses can also write
+written, and its packed chunks at 155 bytes a row). A server's row is a
+packed row of :class:`~server.records.FrameRows`, 155 bytes and a reference
+to its session id (a single :class:`~server.records.FrameRecord` is about
+0.7 kB), so the default 100,000 rows is some 16 MB, ten seconds of a server
+taking 10,000 poses a second. A server that steps poses can also write
 them: writing a row costs a fraction of stepping it (``bench/recorder.py``),
 so the buffer fills when the database stalls (a full or hung disk, a lost
 Postgres connection), not because the server is busy. Then the **oldest**
@@ -101,7 +101,7 @@ class FrameRecorder:
         self,
         store: Store,
         *,
-        batch_size: int = 256,
+        batch_size: int = 1024,
         flush_interval: float = 0.5,
         max_buffer: int = 100_000,
     ) -> None:
