@@ -349,7 +349,12 @@ class HeadsetConnection:
                 self._decide(CloseCode.GOING_AWAY, "server shutting down")
 
     async def _receive_loop(self, session: LiveSession) -> None:
-        """Read, check and admit messages until the session ends."""
+        """Read, check and admit messages until the session ends.
+
+        A pose is admitted without an await of its own (``_handle`` is plain
+        code that returns the errors to send, almost always none): a
+        coroutine per pose for parsing and admitting cost more than both.
+        """
         monitor = PoseRateMonitor(self._settings.max_pose_rate_hz)
         try:
             while self._end is None:
@@ -362,50 +367,62 @@ class HeadsetConnection:
                         f"message exceeds {self._settings.max_message_bytes} bytes",
                     )
                 else:
-                    await self._handle(session, data, monitor)
+                    for error in self._handle(session, data, monitor):
+                        await self._send_error(error)
+                        if error.fatal:
+                            self._decide(close_code_for(error.code), error.message)
         except Exception:
             logger.exception("session %s: receive failed", session.session_id)
             self._decide(CloseCode.INTERNAL_ERROR, "internal server error")
         finally:
             self._wake.set()
 
-    async def _handle(
+    def _handle(
         self, session: LiveSession, data: str | bytes, monitor: PoseRateMonitor
-    ) -> None:
-        """One message after the welcome; protocol mistakes are answered, not fatal."""
+    ) -> tuple[ErrorMessage, ...]:
+        """One message after the welcome: the errors to answer it with, in order.
+
+        Protocol mistakes are answered and the session goes on; only a
+        sustained flood of poses is fatal.
+        """
         try:
             message = parse_client_message(data)
         except ValidationError as exc:
-            await self._send_error(error_from_validation(exc))
-            return
+            return (error_from_validation(exc),)
         if isinstance(message, ByeMessage):
             self._decide(CloseCode.NORMAL, f"bye: {message.reason}" if message.reason else "bye")
-        elif isinstance(message, HelloMessage):
-            await self._send_error(
+            return ()
+        if isinstance(message, HelloMessage):
+            return (
                 ErrorMessage(
                     code=ErrorCode.DUPLICATE_HELLO,
                     message="this connection already has a session; hello ignored",
                     field="type",
                     fatal=False,
-                )
+                ),
             )
-        else:
-            await self._admit(session, message, monitor)
+        return self._admit(session, message, monitor)
 
-    async def _admit(
+    def _admit(
         self, session: LiveSession, pose: PoseMessage, monitor: PoseRateMonitor
-    ) -> None:
-        """Check a pose's rate and seq; put it in the pending slot for the processing loop."""
+    ) -> tuple[ErrorMessage, ...]:
+        """Check a pose's rate and seq; put it in the pending slot for the stepper."""
         limit = self._settings.max_pose_rate_hz
         verdict = monitor.observe(asyncio.get_running_loop().time())
         if verdict is RateVerdict.FATAL:
-            await self._end_with(
-                ErrorCode.RATE_LIMITED,
-                f"poses kept arriving at {monitor.rate_hz:.0f} Hz, above the limit of {limit:g} Hz",
+            return (
+                ErrorMessage(
+                    code=ErrorCode.RATE_LIMITED,
+                    message=(
+                        f"poses kept arriving at {monitor.rate_hz:.0f} Hz, above the limit "
+                        f"of {limit:g} Hz"
+                    ),
+                    fatal=True,
+                ),
             )
-            return
+        warning: tuple[ErrorMessage, ...] = ()
         if verdict is RateVerdict.WARN:
-            await self._send_error(
+            warning = (
                 ErrorMessage(
                     code=ErrorCode.RATE_LIMITED,
                     message=(
@@ -414,15 +431,15 @@ class HeadsetConnection:
                         "this goes on"
                     ),
                     fatal=False,
-                )
+                ),
             )
         try:
             session.accept(pose)
         except SessionError as exc:
-            await self._send_error(exc.error)
-            return
+            return (*warning, exc.error)
         self._pending.append(Arrival(pose, time.time()))
         self._stepper.request(self)
+        return warning
 
     # ---------------------------------------------------- the stepper's side
     @property

@@ -54,6 +54,7 @@ from .controllers import controller_params, create_controller
 from .convert import (
     WireColumns,
     WireFrame,
+    heading_from_yaw,
     initial_wire_frame,
     pose_from_unity,
     pose_to_unity,
@@ -350,14 +351,15 @@ class LiveSession:
         """
         if self._closed:
             raise ArcRdwError(f"session {self.session_id} is closed; it steps no more poses")
-        phys = pose_from_unity(pose.x, pose.z, pose.yaw)
+        # pose_from_unity without its Pose: a frozen dataclass per pose costs a microsecond.
+        x, y, heading = pose.x, pose.z, heading_from_yaw(pose.yaw)
         dt = max(pose.t - self._last_t, MIN_DT)
         self._last_t = pose.t
         self.steps += 1
-        last, self._last_phys = self._last_phys, (phys.x, phys.y)
+        last, self._last_phys = self._last_phys, (x, y)
         row = self._row
         if row is None or last is None:
-            engine = self._create_engine(np.array([[phys.x, phys.y]]), np.array([phys.heading]))
+            engine = self._create_engine(np.array([[x, y]]), np.array([heading]))
             initial = self._initial(engine, pose.seq)
             if row is None:
                 self._row = self._bank.admit(engine)
@@ -367,7 +369,7 @@ class LiveSession:
         jump = math.dist(last, self._last_phys)
         if jump > DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt:
             engine = row.shelf.view(row.index)
-            self._restart(engine, np.array([[phys.x, phys.y]]), np.array([phys.heading]))
+            self._restart(engine, np.array([[x, y]]), np.array([heading]))
             initial = self._initial(engine, pose.seq)
             row.shelf.replace(row.index, engine)
             self._notices.append(
@@ -381,7 +383,7 @@ class LiveSession:
                 )
             )
             return initial
-        return _Step(row, phys.x, phys.y, phys.heading, dt)
+        return _Step(row, x, y, heading, dt)
 
     def _create_engine(self, pos: np.ndarray, heading: np.ndarray) -> SessionEngine:
         v = self._virtual_start
