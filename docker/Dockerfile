@@ -20,7 +20,10 @@ WORKDIR /tmp/arc-rdw
 COPY pyproject.toml README.md ./
 COPY protocol ./protocol
 COPY server ./server
-RUN pip install --no-cache-dir . \
+# The project itself (its dependencies' ranges are in pyproject.toml), with the
+# Postgres driver; hadolint takes the extra for an unpinned package.
+# hadolint ignore=DL3013
+RUN pip install --no-cache-dir '.[postgres]' \
     && rm -rf /tmp/arc-rdw
 
 # Listen on every interface (the headset is on the LAN) and keep the SQLite

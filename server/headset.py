@@ -602,7 +602,8 @@ class HeadsetConnection:
             return False
         async with self._send_lock:
             try:
-                await self._ws.send_text(text)
+                # send_text's own message, without its extra coroutine per frame.
+                await self._ws.send({"type": "websocket.send", "text": text})
             except (WebSocketDisconnect, RuntimeError, OSError):
                 if self._disconnect_code is None:
                     self._disconnect_code = 1006  # abnormal closure

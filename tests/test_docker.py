@@ -169,7 +169,8 @@ def test_the_dockerfile_follows_the_rules() -> None:
     assert dockerfile.last("EXPOSE") == str(Settings.model_fields["port"].default)
     assert dockerfile.last("VOLUME") == dockerfile.env["ARC_RDW_DATA_DIR"] == "/data"
     assert dockerfile.env["ARC_RDW_HOST"] == "0.0.0.0"
-    assert any("pip install --no-cache-dir ." in run for run in dockerfile.all("RUN"))
+    # With the Postgres driver: an image serves a postgresql+asyncpg:// URL too.
+    assert any("pip install --no-cache-dir '.[postgres]'" in run for run in dockerfile.all("RUN"))
     assert dockerfile.cmd == ["arc-rdw", "serve"]
     for copy in dockerfile.all("COPY"):
         *sources, _ = copy.split()

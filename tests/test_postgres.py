@@ -17,6 +17,7 @@ import csv
 import io
 import json
 import logging
+import socket
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +35,7 @@ from server.layouts import builtin_layout
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
 from server.replay import ReplayedPath, SessionClient, fetch_layout, replay_paths
 from server.sim.paths import WalkerParams, make_paths
-from server.storage import FrameRecorder, Store
+from server.storage import FrameRecorder, Store, database
 
 ENV = {"ARC_RDW_MAX_POSE_RATE_HZ": "1000000", "ARC_RDW_LOG_LEVEL": "info"}
 _INT_FIELDS = {"seq"}
@@ -251,3 +252,20 @@ def test_the_recorder_keeps_its_rows_while_postgres_is_away(
     lines = [r.getMessage() for r in caplog.records if r.name == "server.storage.recorder"]
     assert lines[0].startswith("frame recorder: the database is unavailable"), lines
     assert lines[-1].startswith("frame recorder: the database is available again"), lines
+
+
+def test_a_postgres_that_never_answers_is_refused_after_the_connect_timeout(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A host that accepts the TCP connection and then says nothing (a wrong
+    port, a hung server): opening the database fails with StorageError instead
+    of waiting asyncpg's 60 s."""
+    monkeypatch.setattr(database, "POSTGRES_CONNECT_TIMEOUT_S", 0.5)
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        port = silent.getsockname()[1]
+        url = f"postgresql+asyncpg://arc@127.0.0.1:{port}/arc"
+        with pytest.raises(database.StorageError, match="cannot open the database"):
+            # Bounded here too: without the timeout this would wait 60 s and fail.
+            asyncio.run(asyncio.wait_for(database.create_database(url), 5.0))

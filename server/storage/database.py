@@ -24,7 +24,13 @@ from ..errors import ArcRdwError
 from .legacy import convert_legacy_frames
 from .models import Base
 
-__all__ = ["StorageError", "create_database", "require_driver", "sqlite_path"]
+__all__ = [
+    "POSTGRES_CONNECT_TIMEOUT_S",
+    "StorageError",
+    "create_database",
+    "require_driver",
+    "sqlite_path",
+]
 
 
 class StorageError(ArcRdwError):
@@ -65,6 +71,10 @@ def require_driver(database_url: str) -> None:
         ) from exc
 
 
+#: Seconds to wait for a Postgres server to accept a connection (asyncpg's ``timeout``).
+POSTGRES_CONNECT_TIMEOUT_S = 10.0
+
+
 async def create_database(database_url: str) -> AsyncEngine:
     """An engine for ``database_url`` with every table created (and legacy ones converted).
 
@@ -80,7 +90,12 @@ async def create_database(database_url: str) -> AsyncEngine:
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
     require_driver(database_url)
-    engine = create_async_engine(url, pool_pre_ping=path is None)
+    connect_args: dict[str, float] = {}
+    if url.get_dialect().driver == "asyncpg":
+        # asyncpg waits 60 s for a host that does not answer: a server that
+        # starts against a wrong address should say so sooner.
+        connect_args["timeout"] = POSTGRES_CONNECT_TIMEOUT_S
+    engine = create_async_engine(url, pool_pre_ping=path is None, connect_args=connect_args)
     if url.drivername.startswith("sqlite"):
         event.listen(engine.sync_engine, "connect", _tune_sqlite)
     try:
