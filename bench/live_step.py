@@ -46,7 +46,10 @@ def pose_texts(seconds: float) -> list[list[str]]:
     frames = int(seconds * RATE_HZ)
     specs = make_paths(layout, seed=3, indices=range(WALKS), n_waypoints=60, params=walker)
     return [
-        [encode_message(p) for p in path_poses(layout, "arc", spec, walker=walker)[:frames]]
+        [
+            encode_message(p)
+            for p in path_poses(layout, "arc", spec, walker=walker, max_frames=frames)[:frames]
+        ]
         for spec in specs
     ]
 

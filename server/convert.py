@@ -23,6 +23,8 @@ Unity's ``eulerAngles.y``; server headings to ``[-π, π)``, as
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from itertools import repeat
 from typing import NamedTuple
 
 import numpy as np
@@ -65,7 +67,7 @@ __all__ = [
     "rig_to_unity",
     "wire_columns",
     "wire_frame",
-    "wire_rows",
+    "wire_frames",
 ]
 
 _TWO_PI = 2.0 * math.pi
@@ -278,6 +280,7 @@ class WireFrame(NamedTuple):
 
 #: The reset fields of a frame without a reset.
 _NO_RESET_VALUES: tuple[ResetState, None, None, None] = ("none", None, None, None)
+_new_tuple = tuple.__new__
 #: Wire reset state by engine event value.
 _STATE_NAMES: tuple[ResetState, ...] = tuple(_RESET_STATES[e] for e in sorted(ResetEvent))
 #: Wire turn direction by :attr:`WireColumns.direction` code.
@@ -288,24 +291,6 @@ def _normalise_yaws(yaw: FloatArray) -> FloatArray:
     """:func:`normalise_yaw` of every element (the same arithmetic, so the same bits)."""
     wrapped = np.mod(yaw, 360.0)
     return np.where(wrapped >= 360.0, 0.0, wrapped) + 0.0
-
-
-WireRow = tuple[
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    ResetState,
-    float | None,
-    TurnDirection | None,
-    float | None,
-]
 
 
 class WireColumns(NamedTuple):
@@ -373,32 +358,44 @@ def wire_columns(frame: Frame) -> WireColumns:
     )
 
 
-def wire_rows(frame: Frame | WireColumns) -> list[WireRow]:
-    """Every row of an engine frame (or of its :func:`wire_columns`) in wire units.
+def wire_frames(
+    frame: Frame | WireColumns, seqs: Sequence[int], server_ms: float
+) -> list[WireFrame]:
+    """Every row of an engine frame (or of its :func:`wire_columns`) as a :class:`WireFrame`.
 
-    Each row is the :class:`WireFrame` fields from ``rig_x`` to
-    ``reset_progress``. Converted a column at a time, because a server builds
-    a row for every headset it steps.
+    ``seqs`` are the rows' poses' sequence numbers. Built a column at a
+    time, and the rows by ``zip`` rather than a tuple per row in Python,
+    because a server builds a frame for every headset it steps.
     """
     c = frame if isinstance(frame, WireColumns) else wire_columns(frame)
-    columns = zip(*(column.tolist() for column in c[:10]), strict=True)
+    values = [column.tolist() for column in c[:10]]
     events: list[int] = c.reset.tolist()
+    if len(seqs) != len(events):
+        raise ValueError(f"{len(seqs)} seqs for {len(events)} rows")
     if not any(events):
-        return [(*values, *_NO_RESET_VALUES) for values in columns]
+        # Not strict: the constant columns repeat; the others have one value per row.
+        plain = zip(seqs, *values, *map(repeat, _NO_RESET_VALUES), repeat(server_ms), strict=False)
+        return list(map(_new_tuple, repeat(WireFrame), plain))
     targets = c.target_yaw.tolist()
-    directions = [_DIRECTION_NAMES[code] for code in c.direction.tolist()]
+    directions = c.direction.tolist()
     progress = c.progress.tolist()
-    return [
-        (*values, *_NO_RESET_VALUES)
+    states = [_STATE_NAMES[event] for event in events]
+    resets = (
+        _NO_RESET_VALUES
         if event == 0
-        else (*values, _STATE_NAMES[event], targets[i], directions[i], progress[i])
-        for i, (values, event) in enumerate(zip(columns, events, strict=True))
-    ]
+        else (states[i], targets[i], _DIRECTION_NAMES[directions[i]], progress[i])
+        for i, event in enumerate(events)
+    )
+    rows = (
+        (seq, *row, *reset, server_ms)
+        for seq, row, reset in zip(seqs, zip(*values, strict=True), resets, strict=True)
+    )
+    return list(map(_new_tuple, repeat(WireFrame), rows))
 
 
 def wire_frame(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> WireFrame:
     """Row ``row`` of an engine frame as a :class:`WireFrame`."""
-    return WireFrame(seq, *wire_rows(frame)[row], server_ms)
+    return wire_frames(frame, [seq] * len(frame.reset), server_ms)[row]
 
 
 def frame_message(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> FrameMessage:

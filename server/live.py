@@ -59,7 +59,7 @@ from .convert import (
     pose_from_unity,
     pose_to_unity,
     wire_columns,
-    wire_rows,
+    wire_frames,
 )
 from .engine import EngineParams, SessionEngine
 from .errors import ArcRdwError, ControllerError
@@ -472,17 +472,24 @@ def advance_sessions(
                 recorded.add_one(session, arrival, replied, wire)
         for shelf, members in groups.items():
             steps = [m[3] for m in members]
+            n = len(steps)
+            position = np.empty((n, 2))
+            position[:, 0] = [s.x for s in steps]
+            position[:, 1] = [s.y for s in steps]
             frame = shelf.step(
                 np.array([s.row.index for s in steps]),
-                np.array([(s.x, s.y) for s in steps]),
+                position,
                 np.array([s.heading for s in steps]),
                 dt=np.array([s.dt for s in steps]),
             )
             server_ms = _elapsed_ms(start)
             columns = wire_columns(frame)
-            for (index, arrival, replied, _), row in zip(members, wire_rows(columns), strict=True):
+            seqs = [m[1].pose.seq for m in members]
+            for (index, _, replied, _), wire in zip(
+                members, wire_frames(columns, seqs, server_ms), strict=True
+            ):
                 if replied:
-                    replies[index] = WireFrame(arrival.pose.seq, *row, server_ms)
+                    replies[index] = wire
             recorded.add_batch([(work[i][0], a, r) for i, a, r, _ in members], columns, server_ms)
     recorded.deliver()
     frames: list[WireFrame] = []
