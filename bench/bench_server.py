@@ -1,7 +1,8 @@
 """The servers the server benchmarks start, and how they start them.
 
 ``python bench/bench_server.py --app arc|echo --ws WS --loop LOOP --port P
---data-dir D`` runs one server under :func:`server.runner.uvicorn_config`
+--data-dir D`` runs one server, an :class:`server.runner.ArcRdwServer` under
+:func:`server.runner.uvicorn_config`
 (arc-rdw's own uvicorn options) with the given WebSocket implementation and
 event loop, so ``server_latency.py`` can compare implementations and loops
 under otherwise identical settings. ``--app echo`` runs a bare endpoint
@@ -206,8 +207,6 @@ class BenchServer:
 
 
 def _serve(argv: list[str] | None = None) -> None:
-    import uvicorn
-
     from server.runner import ArcRdwServer, uvicorn_config
     from server.settings import Settings
 
@@ -219,14 +218,12 @@ def _serve(argv: list[str] | None = None) -> None:
     parser.add_argument("--data-dir", type=Path, required=True)
     args = parser.parse_args(argv)
     settings = Settings(host="127.0.0.1", port=args.port, data_dir=args.data_dir)
-    if args.app == "echo":
-        config = uvicorn_config(settings, app=echo_app(), ws=args.ws)
-        config.loop = args.loop
-        uvicorn.Server(config).run()
-    else:
-        config = uvicorn_config(settings, ws=args.ws)
-        config.loop = args.loop
-        ArcRdwServer(config).run()
+    # The echo runs under arc-rdw's server class too (its startup freezes what
+    # exists, see ArcRdwServer.startup), so the two differ only in the app.
+    app = echo_app() if args.app == "echo" else None
+    config = uvicorn_config(settings, app=app, ws=args.ws)
+    config.loop = args.loop
+    ArcRdwServer(config).run()
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ Why each uvicorn option is set as it is: ``docs/server.md``, "uvicorn options".
 from __future__ import annotations
 
 import copy
+import gc
 import importlib.util
 import socket
 from typing import Any, Literal
@@ -81,6 +82,21 @@ class ArcRdwServer(uvicorn.Server):
     recording first. This stops accepting connections, lets the app close its
     sessions, then hands over to uvicorn.
     """
+
+    async def startup(self, sockets: list[socket.socket] | None = None) -> None:
+        """Start listening, then move everything built so far out of the GC's sight.
+
+        The app, its services and every imported module are built by now and
+        live as long as the process. Left in the collector's oldest
+        generation, each full collection walks all of them: under load that
+        happens every few tens of seconds and stalled the event loop for
+        about 90 ms (measured at 100 headsets), a backlog every headset
+        felt. Frozen (:func:`gc.freeze`), a full collection only walks what
+        the sessions created since.
+        """
+        await super().startup(sockets)
+        gc.collect()
+        gc.freeze()
 
     async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
         for server in self.servers:

@@ -1,16 +1,20 @@
-"""``arc-rdw serve`` and ``arc-rdw schema``: options, settings errors, schema output."""
+"""``arc-rdw serve`` and ``arc-rdw schema``: options, settings errors, schema output, startup."""
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import gc
 import json
 from pathlib import Path
 
 import pytest
+from conftest import make_settings
+from server_process import free_port
 
 from server.cli import main
 from server.cli.serve import settings_from_args
-from server.runner import DEFAULT_WS, uvicorn_config
+from server.runner import DEFAULT_WS, ArcRdwServer, uvicorn_config
 
 
 def test_options_override_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
@@ -53,3 +57,29 @@ def test_schema_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     committed = Path(__file__).parent.parent / "protocol" / "schema"
     for name in ("pose.json", "frame.json", "asyncapi.json"):
         assert json.loads((out / name).read_text()) == json.loads((committed / name).read_text())
+
+
+def test_the_server_freezes_what_it_built_before_serving(tmp_path: Path) -> None:
+    """What exists once the server listens (app, services, modules) is out of
+    the collector's full collections, which otherwise stalled a loaded server
+    for some 90 ms each."""
+    server = ArcRdwServer(uvicorn_config(make_settings(tmp_path, port=free_port())))
+
+    async def main() -> int:
+        serving = asyncio.create_task(server.serve())
+        for _ in range(500):
+            if server.started or serving.done():
+                break
+            await asyncio.sleep(0.01)
+        assert server.started, "the server did not start"
+        frozen = gc.get_freeze_count()
+        server.should_exit = True
+        await asyncio.wait_for(serving, 15)
+        return frozen
+
+    gc.unfreeze()
+    try:
+        assert gc.get_freeze_count() == 0
+        assert asyncio.run(main()) > 10_000
+    finally:
+        gc.unfreeze()  # the test process's own objects go back to the collector
