@@ -61,6 +61,7 @@ from datetime import UTC, datetime
 from typing import Any, NoReturn
 
 from pydantic import ValidationError
+from starlette.types import Message
 from starlette.websockets import WebSocket, WebSocketDisconnect, WebSocketState
 
 from protocol.messages import (
@@ -357,8 +358,12 @@ class HeadsetConnection:
         """
         monitor = PoseRateMonitor(self._settings.max_pose_rate_hz)
         try:
+            receive = self._ws.receive
             while self._end is None:
-                data = await self._next_message()
+                # _next_message, inlined: one coroutine fewer per pose.
+                data = None
+                if self._disconnect_code is None:
+                    data = self._data_of(await receive())
                 if data is None:
                     self._decide(None, self._disconnect_reason())
                 elif self._too_large(data):
@@ -572,7 +577,10 @@ class HeadsetConnection:
         """The next text or binary message; None once the client has disconnected."""
         if self._disconnect_code is not None:
             return None
-        message = await self._ws.receive()
+        return self._data_of(await self._ws.receive())
+
+    def _data_of(self, message: Message) -> str | bytes | None:
+        """A received ASGI message's text or bytes; None (noted) for a disconnect."""
         if message["type"] == "websocket.disconnect":
             self._disconnect_code = int(message.get("code", CloseCode.NORMAL))
             return None
