@@ -15,14 +15,17 @@ linearly up to ``max_interval_s`` (``step_interval_max_ms``) at
 :data:`SCALE_TO` and beyond. Few headsets get the lowest latency; many get
 batches large enough that the engine's fixed cost per batch (about 170 µs,
 the same for one user or a hundred) stops dominating. On the 2-core
-development machine, 100 headsets at 90 Hz took about 105 µs of server CPU
-per pose with 2 ms between batches and about 92 µs with 8 ms, the
-difference between a saturated server and p99 round trips near 20 ms
-(``bench/server_load.py``). A lone headset at 90 Hz waits for nothing: its
+development machine, 100 headsets at 90 Hz took a median 91 µs of server
+CPU per pose with 8 ms between batches (p99 round trip 17 ms) and 103 µs
+with 2 ms (p99 18 ms, p50 3.4 ms against 8), in three interleaved rounds of
+``bench/server_load.py``; the longer interval is the default because the
+CPU is what runs out first. A lone headset at 90 Hz waits for nothing: its
 step runs as soon as the loop has handled what was already ready.
 
-The stepper is synchronous code on the event loop: it never awaits, so a
-slow client cannot hold up the others; each connection sends its own frame.
+The stepper is synchronous code on the event loop: it never awaits. It
+hands each connection its frame, which the connection writes at once when
+the socket takes it and otherwise leaves to its own send loop, so a slow
+client cannot hold up the others.
 """
 
 from __future__ import annotations
