@@ -28,7 +28,9 @@ frames lost: poses whose seq no frame reached (with coalescing a frame for
 seq s answers every pose up to s), which must be 0, and headsets that failed.
 
 Run: ``python bench/server_load.py [--headsets 50,100,200] [--seconds 10] [--workers 2]
-[--step-interval-ms 2,8]``.
+[--step-interval-ms 2,8] [--rounds 3]``. With ``--rounds`` every target is
+visited that many times in turn, on fresh servers each round, and the medians
+are printed too.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from statistics import median
 
 import numpy as np
 from bench_server import TOKEN, BenchServer, cpu_seconds
@@ -259,28 +262,38 @@ def main() -> None:
             "only its settings' defaults (2 ms, growing to 8 ms with 25 to 100 headsets)"
         ),
     )
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=1,
+        help=(
+            "visit every target this many times in turn, each round on fresh servers, and "
+            "print the medians: a shared machine's load then hits every target alike"
+        ),
+    )
     args = parser.parse_args()
     counts = [int(c) for c in args.headsets.split(",")]
     intervals = [ms for ms in args.step_interval_ms.split(",") if ms]
     walks_ = walks(args.seconds)
     loop = "uvloop" if importlib.util.find_spec("uvloop") else "asyncio"
     runs: list[Run] = []
+    fixed = {"ARC_RDW_STEP_INTERVAL_MS": "{}", "ARC_RDW_STEP_INTERVAL_MAX_MS": "{}"}
+    targets: list[tuple[str, str, dict[str, str]]] = [("arc", "arc", {})]
+    targets += [
+        (f"arc@{ms}ms", "arc", {k: v.format(ms) for k, v in fixed.items()}) for ms in intervals
+    ]
     with tempfile.TemporaryDirectory(prefix="arc-rdw-load-") as tmp:
-        fixed = {"ARC_RDW_STEP_INTERVAL_MS": "{}", "ARC_RDW_STEP_INTERVAL_MAX_MS": "{}"}
-        targets: list[tuple[str, str, dict[str, str]]] = [("arc", "arc", {})]
-        targets += [
-            (f"arc@{ms}ms", "arc", {k: v.format(ms) for k, v in fixed.items()}) for ms in intervals
-        ]
-        for label, app, env in [*targets, ("echo", "echo", {})]:
-            directory = Path(tmp) / label
-            with BenchServer(directory, app=app, ws=DEFAULT_WS, loop=loop, env=env) as server:
-                for n in counts:
-                    runs.append(load(server, walks_, n, args.workers, args.seconds, label))
-                    print(runs[-1].row(), flush=True)
+        for round_ in range(args.rounds):
+            for label, app, env in [*targets, ("echo", "echo", {})]:
+                directory = Path(tmp) / f"{label}-{round_}"
+                with BenchServer(directory, app=app, ws=DEFAULT_WS, loop=loop, env=env) as server:
+                    for n in counts:
+                        runs.append(load(server, walks_, n, args.workers, args.seconds, label))
+                        print(runs[-1].row(), flush=True)
 
     print(
         f"\n{DEFAULT_WS} + {loop}, {args.seconds:g} s at {RATE_HZ:g} Hz per headset, "
-        f"{args.workers} load-generator processes"
+        f"{args.workers} load-generator processes, {args.rounds} round(s)"
     )
     print(
         f"{'target':<12} {'headsets':>8} {'poses/s':>9} {'frames/s':>9} {'p50 ms':>8} "
@@ -289,14 +302,34 @@ def main() -> None:
     )
     for run in runs:
         print(run.row())
-    print("\narc / echo (server CPU per pose, p50 round trip)")
+    if args.rounds > 1:
+        print("\nmedians over the rounds")
+        print(
+            f"{'target':<12} {'headsets':>8} {'frames/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
+            f"{'CPU us/po':>10} {'lost':>6}"
+        )
+        for label, _, _ in [*targets, ("echo", "", {})]:
+            for n in counts:
+                same = [r for r in runs if r.target == label and r.headsets == n]
+                print(
+                    f"{label:<12} {n:>8} {median(r.frames / r.seconds for r in same):>9.0f} "
+                    f"{median(r.round_trip_ms()[0] for r in same):>8.2f} "
+                    f"{median(r.round_trip_ms()[1] for r in same):>8.2f} "
+                    f"{median(r.cpu_us_per_pose() for r in same):>10.0f} "
+                    f"{sum(sum(h.lost for h in r.results) for r in same):>6}"
+                )
+    print("\narc / echo (server CPU per pose, p50 round trip; medians over the rounds)")
     for label, _, _ in targets:
         for n in counts:
-            arc = next(r for r in runs if r.target == label and r.headsets == n)
-            echo = next(r for r in runs if r.target == "echo" and r.headsets == n)
-            ratio_cpu = arc.cpu_us_per_pose() / echo.cpu_us_per_pose()
-            ratio_p50 = arc.round_trip_ms()[0] / echo.round_trip_ms()[0]
-            print(f"  {label:<12} {n:>4} headsets: CPU x{ratio_cpu:.1f}, p50 x{ratio_p50:.1f}")
+            arc = [r for r in runs if r.target == label and r.headsets == n]
+            echo = [r for r in runs if r.target == "echo" and r.headsets == n]
+            ratio_cpu = median(r.cpu_us_per_pose() for r in arc) / median(
+                r.cpu_us_per_pose() for r in echo
+            )
+            ratio_p50 = median(r.round_trip_ms()[0] for r in arc) / median(
+                r.round_trip_ms()[0] for r in echo
+            )
+            print(f"  {label:<12} {n:>4} headsets: CPU x{ratio_cpu:.2f}, p50 x{ratio_p50:.1f}")
 
 
 if __name__ == "__main__":
