@@ -46,6 +46,7 @@ from protocol.messages import (
 from .engine import Frame, ResetEvent
 from .geometry import FloatArray
 from .layouts import Pose
+from .records import RESET_DIRECTIONS, RESET_STATES
 
 __all__ = [
     "WireColumns",
@@ -283,8 +284,9 @@ _NO_RESET_VALUES: tuple[ResetState, None, None, None] = ("none", None, None, Non
 _new_tuple = tuple.__new__
 #: Wire reset state by engine event value.
 _STATE_NAMES: tuple[ResetState, ...] = tuple(_RESET_STATES[e] for e in sorted(ResetEvent))
-#: Wire turn direction by :attr:`WireColumns.direction` code.
-_DIRECTION_NAMES: tuple[TurnDirection | None, ...] = (None, "clockwise", "counterclockwise")
+if _STATE_NAMES != RESET_STATES:  # pragma: no cover - WireColumns.reset is both
+    raise RuntimeError("ResetEvent values must be the codes of records.RESET_STATES")
+_CW, _CCW = RESET_DIRECTIONS.index("clockwise"), RESET_DIRECTIONS.index("counterclockwise")
 
 
 def _normalise_yaws(yaw: FloatArray) -> FloatArray:
@@ -335,8 +337,8 @@ def wire_columns(frame: Frame) -> WireColumns:
         target = np.where(resetting, _normalise_yaws(90.0 - np.degrees(frame.reset_target)), 0.0)
         progress = np.where(resetting, np.minimum(np.maximum(frame.reset_progress, 0.0), 1.0), 0.0)
         turn = frame.reset_direction
-        # direction_to_wire's codes: counter-clockwise 2, clockwise 1, none 0.
-        direction = np.where(turn > 0.0, 2, np.where(turn < 0.0, 1, 0)).astype(np.uint8)
+        # direction_to_wire, as codes in RESET_DIRECTIONS.
+        direction = np.where(turn > 0.0, _CCW, np.where(turn < 0.0, _CW, 0)).astype(np.uint8)
     else:
         target = progress = np.zeros(len(reset))
         direction = np.zeros(len(reset), dtype=np.uint8)
@@ -383,7 +385,7 @@ def wire_frames(
     resets = (
         _NO_RESET_VALUES
         if event == 0
-        else (states[i], targets[i], _DIRECTION_NAMES[directions[i]], progress[i])
+        else (states[i], targets[i], RESET_DIRECTIONS[directions[i]], progress[i])
         for i, event in enumerate(events)
     )
     rows = (

@@ -63,8 +63,9 @@ from .convert import (
 )
 from .engine import EngineParams, SessionEngine
 from .errors import ArcRdwError, ControllerError
+from .geometry import FloatArray
 from .layouts import Layout, Pose
-from .records import RECORD_ROW, VALUE_COLUMN, FrameRecord, FrameRows
+from .records import FrameRecord, FrameRows
 
 __all__ = [
     "DEFAULT_RESET_TOLERANCE",
@@ -556,37 +557,26 @@ def _pack(
     members: Sequence[tuple[LiveSession, Arrival, bool]], columns: WireColumns, server_ms: float
 ) -> FrameRows:
     """One batch step's records as :class:`~server.records.FrameRows`."""
-    n = len(members)
-    table = np.empty(n, RECORD_ROW)
     poses = [arrival.pose for _, arrival, _ in members]
-    table["seq"] = [pose.seq for pose in poses]
-    values = table["values"]
-    values[:, _T] = [pose.t for pose in poses]
-    values[:, _RECEIVED_AT] = [arrival.received_at for _, arrival, _ in members]
-    values[:, _POSE_X] = [pose.x for pose in poses]
-    values[:, _POSE_Z] = [pose.z for pose in poses]
-    values[:, _POSE_YAW] = [pose.yaw for pose in poses]
-    for column, field in zip(_WIRE_VALUE_COLUMNS, columns[:10], strict=True):
-        values[:, column] = field
-    values[:, _TARGET_YAW] = columns.target_yaw
-    values[:, _PROGRESS] = columns.progress
-    values[:, _SERVER_MS] = server_ms
-    table["reset_state"] = columns.reset
-    table["reset_direction"] = columns.direction
-    # replied, then the presence bits of the two optional floats (set together).
-    present = columns.resetting.astype(np.uint8) * np.uint8(0b110)
-    table["flags"] = np.array([replied for _, _, replied in members], dtype=np.uint8) | present
-    return FrameRows([session.session_id for session, _, _ in members], table)
-
-
-_T, _RECEIVED_AT, _POSE_X, _POSE_Z, _POSE_YAW = (
-    VALUE_COLUMN[name] for name in ("t", "received_at", "pose_x", "pose_z", "pose_yaw")
-)
-_TARGET_YAW, _PROGRESS, _SERVER_MS = (
-    VALUE_COLUMN[name] for name in ("reset_target_yaw", "reset_progress", "server_ms")
-)
-#: Where WireColumns' first ten fields (rig_x .. alignment) go in a record's values.
-_WIRE_VALUE_COLUMNS = [VALUE_COLUMN[name] for name in WireColumns._fields[:10]]
+    floats: dict[str, list[float] | FloatArray | float] = {
+        "t": [pose.t for pose in poses],
+        "received_at": [arrival.received_at for _, arrival, _ in members],
+        "pose_x": [pose.x for pose in poses],
+        "pose_z": [pose.z for pose in poses],
+        "pose_yaw": [pose.yaw for pose in poses],
+        **dict(zip(WireColumns._fields[:10], columns[:10], strict=True)),
+        "reset_target_yaw": columns.target_yaw,
+        "reset_progress": columns.progress,
+        "server_ms": server_ms,
+    }
+    return FrameRows.pack(
+        [session.session_id for session, _, _ in members],
+        [pose.seq for pose in poses],
+        floats,
+        reset_state=columns.reset,
+        reset_direction=columns.direction,
+        replied=[replied for _, _, replied in members],
+    )
 
 
 def _elapsed_ms(start: float) -> float:

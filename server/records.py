@@ -23,7 +23,7 @@ are (:mod:`server.storage.chunks`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import chain, repeat
 from typing import Any, Final, NamedTuple, cast
@@ -237,6 +237,9 @@ _REQUIRED_COLUMNS = [RECORD_FLOATS.index(name) for name in _REQUIRED_FLOATS]
 _OPTIONAL_COLUMNS = [RECORD_FLOATS.index(name) for name in OPTIONAL_FLOATS]
 #: Column in ``values`` of each float field, by name.
 VALUE_COLUMN: Final = {name: i for i, name in enumerate(RECORD_FLOATS)}
+#: ``flags`` with every optional float's presence bit set (bit 1 + i for the i-th).
+_RECORD_FLOAT_SET = frozenset(RECORD_FLOATS)
+_ALL_OPTIONAL_PRESENT = sum(2 << bit for bit in range(len(OPTIONAL_FLOATS)))
 
 
 class RecordError(ValueError):
@@ -309,6 +312,42 @@ class FrameRows:
         for name in dict.fromkeys(sessions):
             if type(name) is not str:
                 raise RecordError(f"session_id must be a str, got {name!r}")
+        return cls(sessions, table)
+
+    @classmethod
+    def pack(
+        cls,
+        sessions: list[str],
+        seq: Sequence[int] | NDArray[np.int64],
+        floats: Mapping[str, Sequence[float] | NDArray[np.float64] | float],
+        *,
+        reset_state: NDArray[np.integer[Any]],
+        reset_direction: NDArray[np.integer[Any]],
+        replied: Sequence[bool],
+    ) -> FrameRows:
+        """Rows from columns already in wire units and codes, stored as given.
+
+        What a live session records for a batch step: ``floats`` maps every
+        name of :data:`RECORD_FLOATS` to a column (or one value for all rows);
+        the optional ones are taken as present where ``reset_state`` is not
+        "none" (code 0), as in a frame, and are 0.0 elsewhere. Codes index
+        :data:`RESET_STATES` and :data:`RESET_DIRECTIONS`.
+        """
+        if floats.keys() != _RECORD_FLOAT_SET:
+            raise ValueError(f"pack needs exactly the fields {RECORD_FLOATS}, got {tuple(floats)}")
+        table = np.empty(len(sessions), RECORD_ROW)
+        table["seq"] = seq
+        values = table["values"]
+        for name, column in floats.items():
+            values[:, VALUE_COLUMN[name]] = column
+        resetting = np.asarray(reset_state) != 0
+        for name in OPTIONAL_FLOATS:
+            values[~resetting, VALUE_COLUMN[name]] = 0.0
+        table["reset_state"] = reset_state
+        table["reset_direction"] = reset_direction
+        table["flags"] = np.asarray(replied, dtype=np.uint8) | (
+            resetting.astype(np.uint8) * np.uint8(_ALL_OPTIONAL_PRESENT)
+        )
         return cls(sessions, table)
 
     @classmethod
