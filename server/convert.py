@@ -58,6 +58,7 @@ __all__ = [
     "frame_message",
     "heading_from_yaw",
     "heading_to_yaw",
+    "headings_from_yaws",
     "initial_frame_message",
     "initial_wire_frame",
     "normalise_yaw",
@@ -97,6 +98,22 @@ def _wrap_heading(heading: float) -> float:
 def heading_from_yaw(yaw: float) -> float:
     """Server heading (rad, CCW from +x) of a Unity yaw (deg, CW from +z)."""
     return _wrap_heading(math.radians(90.0 - yaw))
+
+
+def headings_from_yaws(yaws: FloatArray) -> FloatArray:
+    """:func:`heading_from_yaw` of every element, bit for bit, in a few array operations.
+
+    The same operations in the same order (``np.radians`` multiplies by the
+    same π/180 as ``math.radians``, and ``np.remainder`` rounds as Python's
+    float ``%`` does), so a batch of poses lands on exactly the headings one
+    pose at a time would.
+    """
+    heading = np.radians(90.0 - yaws)
+    heading += math.pi
+    np.remainder(heading, _TWO_PI, out=heading)
+    heading -= math.pi
+    heading[heading >= math.pi] = -math.pi
+    return heading
 
 
 def heading_to_yaw(heading: float) -> float:

@@ -55,6 +55,7 @@ from .convert import (
     WireColumns,
     WireFrame,
     heading_from_yaw,
+    headings_from_yaws,
     initial_wire_frame,
     pose_from_unity,
     pose_to_unity,
@@ -343,48 +344,46 @@ class LiveSession:
         return notices
 
     # ------------------------------------------------------------- internals
-    def _prepare(self, pose: PoseMessage) -> _Step | Callable[[float], WireFrame]:
-        """Everything about ``pose`` but the engine step itself.
-
-        Returns the engine step to take, or, for a pose that creates or
-        re-anchors the engine (the first one, a tracking discontinuity), the
-        builder of its frame given ``server_ms``.
-        """
+    def _check_open(self) -> None:
         if self._closed:
             raise ArcRdwError(f"session {self.session_id} is closed; it steps no more poses")
-        # pose_from_unity without its Pose: a frozen dataclass per pose costs a microsecond.
-        x, y, heading = pose.x, pose.z, heading_from_yaw(pose.yaw)
-        dt = max(pose.t - self._last_t, MIN_DT)
-        self._last_t = pose.t
-        self.steps += 1
-        last, self._last_phys = self._last_phys, (x, y)
+
+    def _anchor(self, pose: PoseMessage) -> Callable[[float], WireFrame]:
+        """Create the engine at the first pose; the builder of its frame given ``server_ms``."""
+        self._check_open()
+        x, y = pose.x, pose.z
+        self._note_stepped(pose.t, x, y)
+        engine = self._create_engine(np.array([[x, y]]), np.array([heading_from_yaw(pose.yaw)]))
+        initial = self._initial(engine, pose.seq)
+        self._row = self._bank.admit(engine)
+        return initial
+
+    def _reanchor(self, pose: PoseMessage, jump: float, dt: float) -> Callable[[float], WireFrame]:
+        """Go on from a pose the head cannot have walked to (a tracking discontinuity)."""
         row = self._row
-        if row is None or last is None:
-            engine = self._create_engine(np.array([[x, y]]), np.array([heading]))
-            initial = self._initial(engine, pose.seq)
-            if row is None:
-                self._row = self._bank.admit(engine)
-            else:
-                row.shelf.replace(row.index, engine)
-            return initial
-        jump = math.dist(last, self._last_phys)
-        if jump > DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt:
-            engine = row.shelf.view(row.index)
-            self._restart(engine, np.array([[x, y]]), np.array([heading]))
-            initial = self._initial(engine, pose.seq)
-            row.shelf.replace(row.index, engine)
-            self._notices.append(
-                ErrorMessage(
-                    code=ErrorCode.TRACKING_DISCONTINUITY,
-                    message=(
-                        f"the head moved {jump:.2f} m in {dt:.3f} s (seq {pose.seq}); "
-                        "the session goes on from the new pose"
-                    ),
-                    fatal=False,
-                )
+        assert row is not None
+        x, y = pose.x, pose.z
+        self._note_stepped(pose.t, x, y)
+        engine = row.shelf.view(row.index)
+        self._restart(engine, np.array([[x, y]]), np.array([heading_from_yaw(pose.yaw)]))
+        initial = self._initial(engine, pose.seq)
+        row.shelf.replace(row.index, engine)
+        self._notices.append(
+            ErrorMessage(
+                code=ErrorCode.TRACKING_DISCONTINUITY,
+                message=(
+                    f"the head moved {jump:.2f} m in {dt:.3f} s (seq {pose.seq}); "
+                    "the session goes on from the new pose"
+                ),
+                fatal=False,
             )
-            return initial
-        return _Step(row, x, y, heading, dt)
+        )
+        return initial
+
+    def _note_stepped(self, t: float, x: float, y: float) -> None:
+        self._last_t = t
+        self._last_phys = (x, y)
+        self.steps += 1
 
     def _create_engine(self, pos: np.ndarray, heading: np.ndarray) -> SessionEngine:
         v = self._virtual_start
@@ -426,16 +425,6 @@ class LiveSession:
         )
 
 
-class _Step(NamedTuple):
-    """One engine step a pose asks for: the new physical pose and its dt."""
-
-    row: BankRow
-    x: float
-    y: float
-    heading: float
-    dt: float
-
-
 def advance_sessions(
     work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
 ) -> list[WireFrame]:
@@ -445,53 +434,33 @@ def advance_sessions(
     (same layout and controller) are stepped as one batch
     (:meth:`~server.bank.Shelf.step`): a step costs mostly per call,
     so a server with many headsets steps them all for little more than the
-    price of one. Each session's frames and recording are exactly those of
-    advancing it alone. Frames come as :class:`~server.convert.WireFrame`
-    (what the server sends, without building a validated message per pose);
-    ``server_ms`` is the time from the start of the call to the frame's
-    being built, batch-mates included. Each sink gets its sessions' records
-    as :class:`~server.records.FrameRows`, once every step has succeeded.
+    price of one. A session with several poses waiting steps through them
+    in order, one batch step per pose. Each session's frames and recording
+    are exactly those of advancing it alone. Frames come as
+    :class:`~server.convert.WireFrame` (what the server sends, without
+    building a validated message per pose); ``server_ms`` is the time from
+    the start of the call to the frame's being built, batch-mates included.
+    Each sink gets its sessions' records as :class:`~server.records.FrameRows`,
+    once every step has succeeded.
     """
     start = time.perf_counter()
     replies: list[WireFrame | None] = [None] * len(work)
     recorded = _Recorded()
     for depth in range(max(len(arrivals) for _, arrivals in work)):
-        groups: dict[Shelf, list[tuple[int, Arrival, bool, _Step]]] = {}
+        groups: dict[Shelf, list[tuple[int, Arrival, bool]]] = {}
         for index, (session, arrivals) in enumerate(work):
             if depth >= len(arrivals):
                 continue
             arrival = arrivals[depth]
             replied = depth == len(arrivals) - 1
-            step = session._prepare(arrival.pose)
-            if isinstance(step, _Step):
-                groups.setdefault(step.row.shelf, []).append((index, arrival, replied, step))
+            row = session._row
+            if row is not None:
+                groups.setdefault(row.shelf, []).append((index, arrival, replied))
                 continue
-            wire = step(_elapsed_ms(start))
-            if replied:
-                replies[index] = wire
-            if session._sink is not None:
-                recorded.add_one(session, arrival, replied, wire)
+            wire = session._anchor(arrival.pose)(_elapsed_ms(start))
+            _settle(work, index, arrival, replied, wire, replies, recorded)
         for shelf, members in groups.items():
-            steps = [m[3] for m in members]
-            n = len(steps)
-            position = np.empty((n, 2))
-            position[:, 0] = [s.x for s in steps]
-            position[:, 1] = [s.y for s in steps]
-            frame = shelf.step(
-                np.array([s.row.index for s in steps]),
-                position,
-                np.array([s.heading for s in steps]),
-                dt=np.array([s.dt for s in steps]),
-            )
-            server_ms = _elapsed_ms(start)
-            columns = wire_columns(frame)
-            seqs = [m[1].pose.seq for m in members]
-            for (index, _, replied, _), wire in zip(
-                members, wire_frames(columns, seqs, server_ms), strict=True
-            ):
-                if replied:
-                    replies[index] = wire
-            recorded.add_batch([(work[i][0], a, r) for i, a, r, _ in members], columns, server_ms)
+            _step_group(work, shelf, members, start, replies, recorded)
     recorded.deliver()
     frames: list[WireFrame] = []
     for (session, _), reply in zip(work, replies, strict=True):
@@ -499,6 +468,101 @@ def advance_sessions(
         session.frames += 1
         frames.append(reply)
     return frames
+
+
+def _step_group(
+    work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
+    shelf: Shelf,
+    members: list[tuple[int, Arrival, bool]],
+    start: float,
+    replies: list[WireFrame | None],
+    recorded: _Recorded,
+) -> None:
+    """One pose each for sessions of one shelf: a batch step, column by column.
+
+    Every per-pose quantity (heading, dt, the jump since the last pose) is
+    computed on arrays for the whole group, because a server steps every
+    headset this way 90 times a second; a pose that jumped too far to be
+    walked re-anchors its session instead of being stepped.
+    """
+    sessions = [work[index][0] for index, _, _ in members]
+    poses = [arrival.pose for _, arrival, _ in members]
+    t = [pose.t for pose in poses]
+    x = [pose.x for pose in poses]
+    z = [pose.z for pose in poses]
+    t_arr, x_arr, z_arr = np.array(t), np.array(x), np.array(z)
+    last = np.array([session._last_phys for session in sessions])
+    dt = np.maximum(t_arr - np.array([session._last_t for session in sessions]), MIN_DT)
+    jump = np.hypot(x_arr - last[:, 0], z_arr - last[:, 1])
+    walked = jump <= DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt
+    if not walked.all():
+        for k in np.flatnonzero(~walked).tolist():
+            index, arrival, replied = members[k]
+            build = sessions[k]._reanchor(arrival.pose, float(jump[k]), float(dt[k]))
+            _settle(work, index, arrival, replied, build(_elapsed_ms(start)), replies, recorded)
+        keep = np.flatnonzero(walked).tolist()
+        if not keep:
+            return
+        members = [members[k] for k in keep]
+        sessions, poses = [sessions[k] for k in keep], [poses[k] for k in keep]
+        t, x, z = [t[k] for k in keep], [x[k] for k in keep], [z[k] for k in keep]
+        x_arr, z_arr, dt = x_arr[keep], z_arr[keep], dt[keep]
+    for session, pose_t, pose_x, pose_z in zip(sessions, t, x, z, strict=True):
+        session._note_stepped(pose_t, pose_x, pose_z)
+    yaw = [pose.yaw for pose in poses]
+    position = np.empty((len(members), 2))
+    position[:, 0] = x_arr
+    position[:, 1] = z_arr
+    rows = [session._row for session in sessions]
+    frame = shelf.step(
+        np.array([row.index for row in rows if row is not None]),
+        position,
+        headings_from_yaws(np.array(yaw)),
+        dt=dt,
+    )
+    server_ms = _elapsed_ms(start)
+    columns = wire_columns(frame)
+    seqs = [pose.seq for pose in poses]
+    for (index, _, replied), wire in zip(
+        members, wire_frames(columns, seqs, server_ms), strict=True
+    ):
+        if replied:
+            replies[index] = wire
+    recorded.add_batch(
+        sessions,
+        _PoseColumns(seqs, t, [arrival.received_at for _, arrival, _ in members], x, z, yaw),
+        [replied for _, _, replied in members],
+        columns,
+        server_ms,
+    )
+
+
+def _settle(
+    work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
+    index: int,
+    arrival: Arrival,
+    replied: bool,
+    wire: WireFrame,
+    replies: list[WireFrame | None],
+    recorded: _Recorded,
+) -> None:
+    """A frame built outside a batch step (a first pose, a re-anchoring)."""
+    if replied:
+        replies[index] = wire
+    session = work[index][0]
+    if session._sink is not None:
+        recorded.add_one(session, arrival, replied, wire)
+
+
+class _PoseColumns(NamedTuple):
+    """The poses of one batch step, field by field, for the recording."""
+
+    seq: list[int]
+    t: list[float]
+    received_at: list[float]
+    x: list[float]
+    z: list[float]
+    yaw: list[float]
 
 
 class _Recorded:
@@ -528,17 +592,21 @@ class _Recorded:
 
     def add_batch(
         self,
-        members: Sequence[tuple[LiveSession, Arrival, bool]],
+        sessions: Sequence[LiveSession],
+        poses: _PoseColumns,
+        replied: list[bool],
         columns: WireColumns,
         server_ms: float,
     ) -> None:
         """A batch step's rows, packed column by column (no object per pose)."""
-        sinks = [session._sink for session, _, _ in members]
+        sinks = [session._sink for session in sessions]
         first = sinks[0]
         if first is not None and sinks.count(first) == len(sinks):  # a server: one recorder
-            self._parts.setdefault(first, []).append(_pack(members, columns, server_ms))
+            self._parts.setdefault(first, []).append(
+                _pack(sessions, poses, replied, columns, server_ms)
+            )
             return
-        table = _pack(members, columns, server_ms)
+        table = _pack(sessions, poses, replied, columns, server_ms)
         chosen: dict[Callable[[FrameRows], None], list[int]] = {}
         for k, sink in enumerate(sinks):
             if sink is not None:
@@ -554,28 +622,31 @@ class _Recorded:
 
 
 def _pack(
-    members: Sequence[tuple[LiveSession, Arrival, bool]], columns: WireColumns, server_ms: float
+    sessions: Sequence[LiveSession],
+    poses: _PoseColumns,
+    replied: list[bool],
+    columns: WireColumns,
+    server_ms: float,
 ) -> FrameRows:
     """One batch step's records as :class:`~server.records.FrameRows`."""
-    poses = [arrival.pose for _, arrival, _ in members]
     floats: dict[str, list[float] | FloatArray | float] = {
-        "t": [pose.t for pose in poses],
-        "received_at": [arrival.received_at for _, arrival, _ in members],
-        "pose_x": [pose.x for pose in poses],
-        "pose_z": [pose.z for pose in poses],
-        "pose_yaw": [pose.yaw for pose in poses],
+        "t": poses.t,
+        "received_at": poses.received_at,
+        "pose_x": poses.x,
+        "pose_z": poses.z,
+        "pose_yaw": poses.yaw,
         **dict(zip(WireColumns._fields[:10], columns[:10], strict=True)),
         "reset_target_yaw": columns.target_yaw,
         "reset_progress": columns.progress,
         "server_ms": server_ms,
     }
     return FrameRows.pack(
-        [session.session_id for session, _, _ in members],
-        [pose.seq for pose in poses],
+        [session.session_id for session in sessions],
+        poses.seq,
         floats,
         reset_state=columns.reset,
         reset_direction=columns.direction,
-        replied=[replied for _, _, replied in members],
+        replied=replied,
     )
 
 

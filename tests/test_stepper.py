@@ -25,11 +25,7 @@ class Client:
         self.frames: list[WireFrame] = []
         self.errors: list[Exception] = []
         if broken:
-            self.session._prepare = self._explode  # type: ignore[method-assign]
-
-    @staticmethod
-    def _explode(pose: object) -> None:
-        raise RuntimeError("boom")
+            self.session.close()  # every step it is asked for raises
 
     def add(self, stepper: SessionStepper, poses: Sequence[object]) -> None:
         for pose in poses:
@@ -85,7 +81,7 @@ def test_a_failing_session_ends_alone_and_the_others_get_their_frames() -> None:
 
     good, broken, other = asyncio.run(scenario())
     assert [f.seq for f in good.frames] == [1] and [f.seq for f in other.frames] == [1]
-    assert not broken.frames and isinstance(broken.errors[0], RuntimeError)
+    assert not broken.frames and "is closed" in str(broken.errors[0])
 
 
 def test_the_interval_grows_with_the_headsets_connected() -> None:
