@@ -151,7 +151,9 @@ class HeadsetConnection:
         self._outbox: WireFrame | None = None
         self._notices: list[ErrorMessage] = []
         self._wake = asyncio.Event()
-        self._send_lock = asyncio.Lock()
+        #: A send is under way (one at a time, in order); _sent_one is set when it ends.
+        self._sending = False
+        self._sent_one = asyncio.Event()
         #: A frame send the stepper started that had to wait (see deliver()).
         self._in_flight: asyncio.Task[bool] | None = None
         #: (close code or None when the client already closed, reason), once decided.
@@ -463,11 +465,13 @@ class HeadsetConnection:
         Sending from here saves a task switch per frame (the send loop's
         wake-up cost about as much as the rest of sending). The send is run
         by hand up to its first wait; with uvicorn's WebSocket
-        implementations it finishes without one, and if it does wait (the
-        send lock is held, a flow-controlled transport) it finishes as a task,
-        and later frames queue behind it on the send lock.
+        implementations it finishes without one, and if it does wait (another
+        send is under way, the transport is flow controlled) it finishes as a
+        task, and later frames queue behind it.
         """
-        self._notices.extend(self.session.take_notices())
+        session = self.session
+        if session.has_notices:
+            self._notices.extend(session.take_notices())
         if self._notices or self._end is not None or self._in_flight is not None:
             self._outbox = frame
             self._wake.set()
@@ -605,17 +609,29 @@ class HeadsetConnection:
         return f"connection lost ({code})" if code is not None else "connection lost"
 
     async def _send(self, text: str) -> bool:
-        """Send one message; False when the client is gone."""
+        """Send one message; False when the client is gone.
+
+        One send at a time: a send only waits when the transport is flow
+        controlled, and then the others wait for it. A flag and an event
+        rather than an ``asyncio.Lock``, whose three coroutines cost more
+        than the rest of a frame's send when nobody is waiting.
+        """
         if self._disconnect_code is not None:
             return False
-        async with self._send_lock:
-            try:
-                # send_text's own message, without its extra coroutine per frame.
-                await self._ws.send({"type": "websocket.send", "text": text})
-            except (WebSocketDisconnect, RuntimeError, OSError):
-                if self._disconnect_code is None:
-                    self._disconnect_code = 1006  # abnormal closure
-                return False
+        while self._sending:
+            self._sent_one.clear()
+            await self._sent_one.wait()
+        self._sending = True
+        try:
+            # send_text's own message, without its extra coroutine per frame.
+            await self._ws.send({"type": "websocket.send", "text": text})
+        except (WebSocketDisconnect, RuntimeError, OSError):
+            if self._disconnect_code is None:
+                self._disconnect_code = 1006  # abnormal closure
+            return False
+        finally:
+            self._sending = False
+            self._sent_one.set()
         return True
 
     async def _send_error(self, error: ErrorMessage) -> None:

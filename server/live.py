@@ -338,6 +338,11 @@ class LiveSession:
         self.accept(pose)
         return self.advance([Arrival(pose, time.time() if received_at is None else received_at)])
 
+    @property
+    def has_notices(self) -> bool:
+        """Whether :meth:`take_notices` has anything (cheap: asked per frame)."""
+        return bool(self._notices)
+
     def take_notices(self) -> list[ErrorMessage]:
         """Non-fatal errors raised while stepping (``tracking_discontinuity``), once each."""
         notices, self._notices = self._notices, []

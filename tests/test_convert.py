@@ -20,6 +20,7 @@ from server.convert import (
     frame_message,
     heading_from_yaw,
     heading_to_yaw,
+    headings_from_yaws,
     normalise_yaw,
     pose_from_unity,
     pose_to_unity,
@@ -51,6 +52,18 @@ def same_angle_rad(a: float, b: float, tol: float = 1e-12) -> bool:
 def test_yaw_to_heading_table(yaw: float, heading_deg: float) -> None:
     # docs/conventions.md: Unity yaw 0, 90, 180, 270 are server headings 90, 0, -90, 180.
     assert same_angle_rad(heading_from_yaw(yaw), math.radians(heading_deg))
+
+
+@given(st.lists(yaws, min_size=1, max_size=50))
+def test_headings_from_yaws_is_heading_from_yaw_bit_for_bit(batch: list[float]) -> None:
+    """A batch of poses must land on exactly the headings one pose at a time would."""
+    edges = [0.0, -0.0, 90.0, 270.0, 360.0, -90.0, 450.0, 359.9999999999999, 1e-300]
+    values = batch + edges
+    got = headings_from_yaws(np.array(values)).tolist()
+    assert [math.copysign(1.0, h) for h in got] == [
+        math.copysign(1.0, heading_from_yaw(y)) for y in values
+    ]
+    assert got == [heading_from_yaw(y) for y in values]
 
 
 @given(yaws)

@@ -121,3 +121,41 @@ def test_a_bare_yield_lets_the_loop_run_once() -> None:
         return order
 
     assert sorted(asyncio.run(main())) == ["other", "send"]
+
+
+def test_sends_of_one_connection_go_one_at_a_time_in_order() -> None:
+    """HeadsetConnection._send: a send stuck on a flow-controlled transport holds the others."""
+    from types import SimpleNamespace
+
+    from server.headset import HeadsetConnection
+    from server.settings import Settings
+
+    class Transport:
+        def __init__(self) -> None:
+            self.sent: list[str] = []
+            self.active = 0
+            self.most_active = 0
+            self.gate: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+        async def send(self, message: dict[str, Any]) -> None:
+            self.active += 1
+            self.most_active = max(self.most_active, self.active)
+            if not self.sent and not self.gate.done():
+                await self.gate  # the first send meets a full socket buffer
+            self.active -= 1
+            self.sent.append(message["text"])
+
+    async def main() -> tuple[list[str], int, list[bool]]:
+        ws = Transport()
+        services = SimpleNamespace(settings=Settings(), stepper=None)
+        connection = HeadsetConnection(ws, services)  # type: ignore[arg-type]
+        sends = [asyncio.create_task(connection._send(f"m{k}")) for k in range(4)]
+        await asyncio.sleep(0.01)
+        assert ws.sent == []  # the others wait for the first
+        ws.gate.set_result(None)
+        results = await asyncio.gather(*sends)
+        return ws.sent, ws.most_active, results
+
+    sent, most_active, results = asyncio.run(main())
+    assert sent == ["m0", "m1", "m2", "m3"]
+    assert most_active == 1 and results == [True] * 4
