@@ -11,9 +11,11 @@ resumes it.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from typing import NamedTuple
 
 from protocol.messages import CloseCode
 
@@ -24,6 +26,7 @@ from .registry import ActiveSession, SessionRegistry
 from .settings import Settings
 from .stepper import SessionStepper
 from .storage import FrameRecorder, Store
+from .storage.recorder import unavailable
 
 __all__ = ["Services"]
 
@@ -47,6 +50,11 @@ class Services:
     #: steps a batch without gathering per-session engines.
     bank: EngineBank = field(default_factory=EngineBank)
     _expiries: set[asyncio.Task[None]] = field(default_factory=set, init=False, repr=False)
+    #: Session ends that could not be recorded because the database was
+    #: unavailable, retried once per recording flush interval until it is back.
+    _end_retries: dict[str, tuple[_SessionEnd, asyncio.Task[None]]] = field(
+        default_factory=dict, init=False, repr=False
+    )
 
     @classmethod
     async def open(cls, settings: Settings) -> Services:
@@ -83,27 +91,60 @@ class Services:
     async def finish_session(self, entry: ActiveSession, reason: str) -> None:
         """Flush the recording, complete the session row and forget the session.
 
-        Never raises for a database failure (it is logged): the session is
-        over either way. ``entry.finished`` is the caller's to set, once the
-        socket is closed too.
+        Never raises for a database failure: the session is over either way.
+        If the database is unavailable (see
+        :func:`~server.storage.recorder.unavailable`) the end is retried in
+        the background, like the recording's rows, so a Postgres restart or a
+        locked SQLite file does not leave the session looking unfinished;
+        other failures are logged. ``entry.finished`` is the caller's to set,
+        once the socket is closed too.
         """
         session = entry.session
+        end = _SessionEnd(session.session_id, datetime.now(UTC), reason, session.steps)
         try:
-            await self.recorder.flush()
-            await self.store.end_session(
-                session.session_id,
-                ended_at=datetime.now(UTC),
-                reason=reason,
-                frame_count=session.steps,
-            )
-        except Exception:
-            logger.exception("cannot complete the record of session %s", session.session_id)
+            await self._record_end(end)
+        except Exception as exc:
+            if unavailable(exc):
+                self._retry_end(end, exc)
+            else:
+                logger.exception("cannot complete the record of session %s", session.session_id)
         finally:
             self.registry.remove(session.session_id)
             session.close()  # its engine row goes to the next session
         logger.info(
             "session %s ended (%s) after %d poses", session.session_id, reason, session.steps
         )
+
+    async def _record_end(self, end: _SessionEnd) -> None:
+        await self.recorder.flush()
+        await self.store.end_session(
+            end.session_id, ended_at=end.ended_at, reason=end.reason, frame_count=end.frame_count
+        )
+
+    def _retry_end(self, end: _SessionEnd, exc: BaseException) -> None:
+        logger.warning(
+            "cannot record the end of session %s now, the database is unavailable (%s); "
+            "retrying every %g s",
+            end.session_id,
+            type(exc).__name__,
+            self.recorder.flush_interval,
+        )
+        task = asyncio.create_task(self._keep_ending(end), name=f"end-{end.session_id}")
+        self._end_retries[end.session_id] = (end, task)
+        task.add_done_callback(lambda _: self._end_retries.pop(end.session_id, None))
+
+    async def _keep_ending(self, end: _SessionEnd) -> None:
+        while True:
+            await asyncio.sleep(self.recorder.flush_interval)
+            try:
+                await self._record_end(end)
+            except Exception as exc:
+                if unavailable(exc):
+                    continue
+                logger.exception("cannot complete the record of session %s", end.session_id)
+            else:
+                logger.info("recorded the end of session %s: the database is back", end.session_id)
+            return
 
     def suspend(self, entry: ActiveSession, reason: str) -> None:
         """Keep a session whose connection dropped, for ``resume_window_s`` seconds.
@@ -160,9 +201,38 @@ class Services:
         )
 
     async def close(self) -> None:
-        """Close sessions, flush recordings, close the database."""
+        """Close sessions, flush recordings, close the database.
+
+        A session end still waiting for the database gets one last try;
+        if the database is still away it is logged as lost.
+        """
         try:
             await self.close_sessions()
             await self.recorder.stop()
+            await self._last_try_ends()
         finally:
             await self.store.close()
+
+    async def _last_try_ends(self) -> None:
+        for end, task in list(self._end_retries.values()):
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+            try:
+                await self._record_end(end)
+            except Exception as exc:
+                logger.error(
+                    "the end of session %s was not recorded (%s: %s)",
+                    end.session_id,
+                    type(exc).__name__,
+                    exc,
+                )
+
+
+class _SessionEnd(NamedTuple):
+    """What the session row records of a session's end."""
+
+    session_id: str
+    ended_at: datetime
+    reason: str
+    frame_count: int

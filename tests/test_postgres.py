@@ -18,6 +18,7 @@ import io
 import json
 import logging
 import socket
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ import httpx
 import pytest
 from conftest import make_client, make_settings
 from postgres_server import PostgresServer
+from reference_engine import walk
 from server_process import TEST_TOKEN, ServerProcess, auth_headers
 from sqlalchemy import make_url
 from test_storage import record, session_row
@@ -32,10 +34,14 @@ from websockets.sync.client import connect
 
 from protocol.messages import FrameMessage, HelloMessage, encode_message
 from server.layouts import builtin_layout
+from server.live import LiveSession
 from server.records import FRAME_RECORD_FIELDS, FrameRecord
+from server.registry import ActiveSession
 from server.replay import ReplayedPath, SessionClient, fetch_layout, replay_paths
+from server.services import Services
 from server.sim.paths import WalkerParams, make_paths
 from server.storage import FrameRecorder, Store, database
+from server.storage.models import SessionRow
 
 ENV = {"ARC_RDW_MAX_POSE_RATE_HZ": "1000000", "ARC_RDW_LOG_LEVEL": "info"}
 _INT_FIELDS = {"seq"}
@@ -269,3 +275,61 @@ def test_a_postgres_that_never_answers_is_refused_after_the_connect_timeout(
         with pytest.raises(database.StorageError, match="cannot open the database"):
             # Bounded here too: without the timeout this would wait 60 s and fail.
             asyncio.run(asyncio.wait_for(database.create_database(url), 5.0))
+
+
+def test_a_session_that_ends_while_postgres_is_away_is_recorded_when_it_is_back(
+    postgres_server: PostgresServer, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The session row gets its end (reason, pose count) and every frame row, only later."""
+    database_url = postgres_server.create_database()
+    poses = walk(40, start=(-1.0, -1.0))
+
+    async def scenario() -> tuple[SessionRow | None, list[FrameRecord]]:
+        settings = make_settings(
+            tmp_path, database_url=database_url, recording_flush_interval_ms=100
+        )
+        services = await Services.open(settings)
+        try:
+            await services.store.insert_session(session_row("s-late-end"))
+            session = LiveSession(
+                builtin_layout("paper-a"),
+                session_id="s-late-end",
+                sink=services.recorder.extend,
+                bank=services.bank,
+            )
+            entry = ActiveSession(
+                session=session,
+                started_at=datetime.now(UTC),
+                client=None,
+                address=None,
+                stop=lambda code, reason, suspend: None,
+            )
+            services.registry.add(entry)
+            for pose in poses:
+                session.handle_pose(pose)
+            await asyncio.to_thread(postgres_server.halt)
+            try:
+                await services.finish_session(entry, "bye: done")
+                await asyncio.sleep(0.35)  # a few retries fail meanwhile
+                assert len(services.registry) == 0  # the session itself is over
+            finally:
+                postgres_server.resume()
+            clock = asyncio.get_running_loop().time
+            deadline = clock() + 10
+            row = await services.store.get_session("s-late-end")
+            while (row is None or row.ended_at is None) and clock() < deadline:
+                await asyncio.sleep(0.05)
+                row = await services.store.get_session("s-late-end")
+            frames = [r async for r in services.store.iter_frames("s-late-end")]
+            return row, frames
+        finally:
+            await services.close()
+
+    with caplog.at_level(logging.INFO, logger="server.services"):
+        row, frames = asyncio.run(scenario())
+    assert row is not None and row.ended_at is not None
+    assert (row.end_reason, row.frame_count) == ("bye: done", 40)
+    assert [f.seq for f in frames] == [p.seq for p in poses]
+    messages = [r.getMessage() for r in caplog.records if r.name == "server.services"]
+    assert any(m.startswith("cannot record the end of session s-late-end now") for m in messages)
+    assert "recorded the end of session s-late-end: the database is back" in messages

@@ -15,10 +15,12 @@ import asyncio
 import itertools
 import logging
 import random
+import sqlite3
 from pathlib import Path
 from typing import Any
 
 import pytest
+from sqlalchemy import event
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import DBAPIError, OperationalError
 from test_storage import stored_on
@@ -265,6 +267,14 @@ class PostgresSaid(Exception):
         self.sqlstate = sqlstate
 
 
+def sqlite_said(code: int, name: str, message: str) -> sqlite3.OperationalError:
+    """The sqlite3 error SQLite raises with result code ``code`` (Python 3.11 carries it)."""
+    error = sqlite3.OperationalError(message)
+    error.sqlite_errorcode = code
+    error.sqlite_errorname = name
+    return error
+
+
 def sqlite_url(tmp_path: Path) -> str:
     return Settings(data_dir=tmp_path).database_url
 
@@ -294,8 +304,18 @@ class UnavailableStore(Store):
         DBAPIError("INSERT ...", None, ConnectionResetError(), connection_invalidated=True),
         OperationalError("INSERT ...", None, PostgresSaid("57P03", "the database is starting up")),
         OperationalError("INSERT ...", None, PostgresSaid("53300", "too many connections")),
+        OperationalError("INSERT ...", None, sqlite_said(5, "SQLITE_BUSY", "database is locked")),
+        OperationalError("INSERT ...", None, sqlite_said(778, "SQLITE_IOERR_WRITE", "disk I/O")),
     ],
-    ids=["refused", "timeout", "invalidated", "starting-up", "too-many-connections"],
+    ids=[
+        "refused",
+        "timeout",
+        "invalidated",
+        "starting-up",
+        "too-many-connections",
+        "sqlite-locked",
+        "sqlite-io-error",
+    ],
 )
 def test_rows_wait_while_the_database_is_unavailable_and_are_written_after(
     tmp_path: Path, error: BaseException, caplog: pytest.LogCaptureFixture
@@ -363,6 +383,38 @@ def test_an_unavailable_database_keeps_the_newest_rows_within_the_buffer(tmp_pat
             await away.close()
 
     stored_on(sqlite_url(tmp_path), scenario, "s-gone")
+
+
+def test_a_full_disk_keeps_the_rows_until_there_is_room_again(tmp_path: Path) -> None:
+    """A real SQLITE_FULL: the file may not grow (its page limit stands in for the disk).
+
+    The rows stay in memory, nothing is dropped, and once the file may grow
+    again the next flush writes them all.
+    """
+    records = varied_records("s-full", 400, seed=14)
+    full = {"on": True}
+
+    def limit_pages(dbapi_connection: Any, _record: Any) -> None:
+        if full["on"]:
+            cursor = dbapi_connection.cursor()
+            cursor.execute("PRAGMA max_page_count = 1")  # never below the file's own size
+            cursor.close()
+
+    async def scenario(store: Store) -> None:
+        event.listen(store.engine.sync_engine, "connect", limit_pages)
+        await store.engine.dispose()  # the pooled connections reopen under the limit
+        recorder = FrameRecorder(store, batch_size=100, flush_interval=60.0)
+        for record in records:
+            recorder.append(record)
+        await recorder.flush()
+        assert (recorder.written, recorder.dropped, recorder.pending) == (0, 0, 400)
+        full["on"] = False
+        await store.engine.dispose()
+        await recorder.flush()
+        assert (recorder.written, recorder.dropped, recorder.pending) == (400, 0, 0)
+        assert [exact(r) for r in await stored(store, "s-full")] == [exact(r) for r in records]
+
+    stored_on(sqlite_url(tmp_path), scenario, "s-full")
 
 
 def test_stop_finishes_a_write_in_progress_and_writes_everything(database_url: str) -> None:
@@ -496,3 +548,44 @@ def test_chunk_insert_follows_the_dialect(dialect: Any, placeholder: str, shape:
         assert parameters == chunk._asdict()
     else:
         assert tuple(parameters) == chunk
+
+
+def test_a_session_end_still_unrecorded_at_shutdown_is_tried_once_more_and_logged(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The database never comes back: the server still stops, and says what it lost."""
+    from datetime import UTC, datetime
+
+    from server.layouts import builtin_layout
+    from server.live import LiveSession
+    from server.registry import ActiveSession
+    from server.services import Services
+
+    async def scenario() -> list[float]:
+        services = await Services.open(Settings(data_dir=tmp_path, recording_flush_interval_ms=50))
+        tries: list[float] = []
+
+        async def refused(*args: object, **kwargs: object) -> None:
+            tries.append(asyncio.get_running_loop().time())
+            raise ConnectionRefusedError(111, "Connection refused")
+
+        services.store.end_session = refused  # type: ignore[method-assign]
+        session = LiveSession(builtin_layout("paper-a"), bank=services.bank)
+        entry = ActiveSession(session, datetime.now(UTC), None, None, lambda c, r, s: None)
+        services.registry.add(entry)
+        await services.finish_session(entry, "bye")
+        await asyncio.sleep(0.18)  # about three retries
+        retried = len(tries)
+        await services.close()
+        assert len(tries) == retried + 1  # one last try at shutdown
+        return tries
+
+    with caplog.at_level(logging.WARNING, logger="server.services"):
+        tries = asyncio.run(scenario())
+    assert 3 <= len(tries) <= 6, tries
+    assert all(b - a >= 0.045 for a, b in itertools.pairwise(tries[:-1])), tries
+    lines = [r.getMessage() for r in caplog.records if r.name == "server.services"]
+    assert lines[0].startswith("cannot record the end of session ")
+    assert lines[-1].endswith(
+        "was not recorded (ConnectionRefusedError: [Errno 111] Connection refused)"
+    )

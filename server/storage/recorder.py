@@ -38,7 +38,8 @@ rows recorded already) is dropped too, all of it, logged with its error,
 rather than retried forever.
 
 A database that is unavailable (Postgres restarting or shutting down, the
-network to it down: the connection refused, reset or timed out, see
+network to it down: the connection refused, reset or timed out; a SQLite
+file locked by another process, or on a full or failing disk; see
 :func:`unavailable`) refuses nothing: the batch goes back to the front of
 the buffer, and the flusher tries again once per
 ``flush_interval``, not once per pose, so rows wait in memory (within
@@ -52,6 +53,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import sqlite3
 import time
 from collections import deque
 
@@ -75,6 +77,11 @@ _DROP_LOG_INTERVAL_S = 5.0
 #: (too many connections, disk full), 57P operator intervention (shutting
 #: down, starting up, "cannot connect now").
 _UNAVAILABLE_SQLSTATES = ("08", "53", "57P")
+#: SQLite primary result codes of a database file that cannot take a write
+#: now, whatever the rows: SQLITE_BUSY and SQLITE_LOCKED (another process
+#: holds the lock past the busy timeout), SQLITE_IOERR (the disk failed the
+#: write), SQLITE_FULL (the disk or the file's page limit is full).
+_UNAVAILABLE_SQLITE_CODES = frozenset({5, 6, 10, 13})
 
 
 def unavailable(exc: BaseException) -> bool:
@@ -82,15 +89,22 @@ def unavailable(exc: BaseException) -> bool:
 
     Connecting failed (the driver's OSError or TimeoutError: refused, reset,
     no route, timed out), SQLAlchemy saw the connection drop
-    (``connection_invalidated``), or the server answered with one of
-    :data:`_UNAVAILABLE_SQLSTATES` (Postgres shutting down or starting up).
-    SQLite's errors are none of these: a batch it fails is dropped.
+    (``connection_invalidated``), the server answered with one of
+    :data:`_UNAVAILABLE_SQLSTATES` (Postgres shutting down or starting up),
+    or SQLite said the file is locked, full or failing
+    (:data:`_UNAVAILABLE_SQLITE_CODES`). Anything else (a constraint, a value
+    the chunk format refuses) is about the rows: that batch is dropped.
     """
     if isinstance(exc, DBAPIError):
         if exc.connection_invalidated:
             return True
-        sqlstate = getattr(exc.orig, "sqlstate", None)
-        return isinstance(sqlstate, str) and sqlstate.startswith(_UNAVAILABLE_SQLSTATES)
+        orig = exc.orig
+        sqlstate = getattr(orig, "sqlstate", None)
+        if isinstance(sqlstate, str):
+            return sqlstate.startswith(_UNAVAILABLE_SQLSTATES)
+        code = getattr(orig, "sqlite_errorcode", None) if isinstance(orig, sqlite3.Error) else None
+        # The extended code's low byte is the primary one (SQLITE_IOERR_WRITE is 778).
+        return isinstance(code, int) and code & 0xFF in _UNAVAILABLE_SQLITE_CODES
     return isinstance(exc, OSError | TimeoutError)
 
 
@@ -127,6 +141,11 @@ class FrameRecorder:
         self._retry_at: float | None = None
         self._last_unavailable_log = -math.inf
         self._stopped = asyncio.Event()
+
+    @property
+    def flush_interval(self) -> float:
+        """Seconds between writes of a partial batch, and between retries of a lost database."""
+        return self._interval
 
     @property
     def pending(self) -> int:
