@@ -59,6 +59,12 @@ from server.runner import DEFAULT_WS
 from server.sim.paths import WalkerParams, make_paths
 
 RATE_HZ = 90.0
+#: The issue's capacity target: at this many headsets, the median p99 round
+#: trip under TARGET_P99_MS and the median server CPU per frame within
+#: TARGET_CPU_RATIO of the echo's (each over the rounds).
+TARGET_HEADSETS = 100
+TARGET_P99_MS = 20.0
+TARGET_CPU_RATIO = 1.5
 #: How every frame the server sends begins (then the seq).
 FRAME_PREFIX = '{"type":"frame","seq":'
 #: Distinct simulated walks; headset i plays walk i modulo this.
@@ -306,7 +312,7 @@ def main() -> None:
         print("\nmedians over the rounds")
         print(
             f"{'target':<12} {'headsets':>8} {'frames/s':>9} {'p50 ms':>8} {'p99 ms':>8} "
-            f"{'CPU us/po':>10} {'lost':>6}"
+            f"{'CPU us/po':>10} {'CPU us/fr':>10} {'lost':>6}"
         )
         for label, _, _ in [*targets, ("echo", "", {})]:
             for n in counts:
@@ -316,20 +322,37 @@ def main() -> None:
                     f"{median(r.round_trip_ms()[0] for r in same):>8.2f} "
                     f"{median(r.round_trip_ms()[1] for r in same):>8.2f} "
                     f"{median(r.cpu_us_per_pose() for r in same):>10.0f} "
+                    f"{median(r.cpu_us_per_frame() for r in same):>10.0f} "
                     f"{sum(sum(h.lost for h in r.results) for r in same):>6}"
                 )
-    print("\narc / echo (server CPU per pose, p50 round trip; medians over the rounds)")
+    print(
+        "\narc / echo (server CPU per pose and per frame, p50 round trip; medians over the rounds)"
+    )
     for label, _, _ in targets:
         for n in counts:
             arc = [r for r in runs if r.target == label and r.headsets == n]
             echo = [r for r in runs if r.target == "echo" and r.headsets == n]
-            ratio_cpu = median(r.cpu_us_per_pose() for r in arc) / median(
+            ratio_pose = median(r.cpu_us_per_pose() for r in arc) / median(
                 r.cpu_us_per_pose() for r in echo
+            )
+            ratio_frame = median(r.cpu_us_per_frame() for r in arc) / median(
+                r.cpu_us_per_frame() for r in echo
             )
             ratio_p50 = median(r.round_trip_ms()[0] for r in arc) / median(
                 r.round_trip_ms()[0] for r in echo
             )
-            print(f"  {label:<12} {n:>4} headsets: CPU x{ratio_cpu:.2f}, p50 x{ratio_p50:.1f}")
+            p99 = median(r.round_trip_ms()[1] for r in arc)
+            verdict = ""
+            if n == TARGET_HEADSETS:
+                met = p99 < TARGET_P99_MS and ratio_frame <= TARGET_CPU_RATIO
+                verdict = (
+                    f"; target (p99 < {TARGET_P99_MS:g} ms, CPU per frame <= "
+                    f"x{TARGET_CPU_RATIO:g}): {'met' if met else 'missed'}"
+                )
+            print(
+                f"  {label:<12} {n:>4} headsets: CPU per pose x{ratio_pose:.2f}, per frame "
+                f"x{ratio_frame:.2f}, p50 x{ratio_p50:.1f}, p99 {p99:.1f} ms{verdict}"
+            )
 
 
 if __name__ == "__main__":

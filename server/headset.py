@@ -476,8 +476,8 @@ class HeadsetConnection:
             self._outbox = frame
             self._wake.set()
             return
-        coro = self._send(frame.to_json())
         try:
+            coro = self._send(frame.to_json())  # refuses a frame the protocol forbids
             waiting_on = coro.send(None)
         except StopIteration as done:
             if not done.value:

@@ -159,3 +159,35 @@ def test_sends_of_one_connection_go_one_at_a_time_in_order() -> None:
     sent, most_active, results = asyncio.run(main())
     assert sent == ["m0", "m1", "m2", "m3"]
     assert most_active == 1 and results == [True] * 4
+
+
+def test_a_frame_the_protocol_forbids_ends_its_session_alone_and_sends_nothing() -> None:
+    """deliver() is called for every session of a batch: one bad frame must not raise out of it."""
+    from types import SimpleNamespace
+
+    from protocol.messages import CloseCode
+    from server.convert import WireFrame
+    from server.headset import HeadsetConnection
+    from server.layouts import builtin_layout
+    from server.live import LiveSession
+    from server.settings import Settings
+
+    sent: list[dict[str, Any]] = []
+
+    class Transport:
+        async def send(self, message: dict[str, Any]) -> None:
+            sent.append(message)
+
+    async def main() -> tuple[int | None, str] | None:
+        services = SimpleNamespace(settings=Settings(), stepper=None)
+        connection = HeadsetConnection(Transport(), services)  # type: ignore[arg-type]
+        connection._session = LiveSession(builtin_layout("paper-a"))
+        good = WireFrame(
+            1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.5, "none", None, None, None, 0.1
+        )
+        connection.deliver(good._replace(alignment=float("nan")))
+        assert sent == []
+        return connection._end
+
+    end = asyncio.run(main())
+    assert end == (CloseCode.INTERNAL_ERROR, "internal server error")
