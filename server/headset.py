@@ -151,9 +151,7 @@ class HeadsetConnection:
         self._outbox: WireFrame | None = None
         self._notices: list[ErrorMessage] = []
         self._wake = asyncio.Event()
-        #: A send is under way (one at a time, in order); _sent_one is set when it ends.
-        self._sending = False
-        self._sent_one = asyncio.Event()
+        self._send_lock = asyncio.Lock()
         #: A frame send the stepper started that had to wait (see deliver()).
         self._in_flight: asyncio.Task[bool] | None = None
         #: (close code or None when the client already closed, reason), once decided.
@@ -611,17 +609,16 @@ class HeadsetConnection:
     async def _send(self, text: str) -> bool:
         """Send one message; False when the client is gone.
 
-        One send at a time: a send only waits when the transport is flow
-        controlled, and then the others wait for it. A flag and an event
-        rather than an ``asyncio.Lock``, whose three coroutines cost more
-        than the rest of a frame's send when nobody is waiting.
+        One send at a time, in the order they were asked for: a send only
+        waits when the transport is flow controlled, and then the others
+        queue on the lock behind it. ``acquire`` and ``release`` by hand
+        rather than ``async with``: its ``__aenter__`` and ``__aexit__`` are
+        two more coroutines per frame.
         """
         if self._disconnect_code is not None:
             return False
-        while self._sending:
-            self._sent_one.clear()
-            await self._sent_one.wait()
-        self._sending = True
+        lock = self._send_lock
+        await lock.acquire()
         try:
             # send_text's own message, without its extra coroutine per frame.
             await self._ws.send({"type": "websocket.send", "text": text})
@@ -630,8 +627,7 @@ class HeadsetConnection:
                 self._disconnect_code = 1006  # abnormal closure
             return False
         finally:
-            self._sending = False
-            self._sent_one.set()
+            lock.release()
         return True
 
     async def _send_error(self, error: ErrorMessage) -> None:

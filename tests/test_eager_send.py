@@ -191,3 +191,34 @@ def test_a_frame_the_protocol_forbids_ends_its_session_alone_and_sends_nothing()
 
     end = asyncio.run(main())
     assert end == (CloseCode.INTERNAL_ERROR, "internal server error")
+
+
+def test_a_send_that_starts_as_another_ends_goes_behind_those_already_waiting() -> None:
+    """The moment one send is over, the sends waiting for it are woken but not yet run:
+    a new one started then (the stepper delivers by hand) must not overtake them."""
+    from types import SimpleNamespace
+
+    from server.headset import HeadsetConnection
+    from server.settings import Settings
+
+    sent: list[str] = []
+
+    class Transport:
+        async def send(self, message: dict[str, Any]) -> None:
+            sent.append(message["text"])
+
+    async def main() -> None:
+        services = SimpleNamespace(settings=Settings(), stepper=None)
+        connection = HeadsetConnection(Transport(), services)  # type: ignore[arg-type]
+        await connection._send_lock.acquire()  # a send under way (flow controlled)
+        waiting = [asyncio.create_task(connection._send(f"m{k}")) for k in (1, 2)]
+        await asyncio.sleep(0)
+        connection._send_lock.release()  # ... which ends: what its finally does
+        late = connection._send("m3")
+        waiting_on = late.send(None)  # run by hand as deliver() does: it waits, not sends
+        assert sent == [] and waiting_on is not None
+        task = asyncio.get_running_loop().create_task(_finish(late, waiting_on))
+        await asyncio.gather(*waiting, task)
+
+    asyncio.run(main())
+    assert sent == ["m1", "m2", "m3"]
