@@ -349,13 +349,13 @@ class LiveSession:
         return notices
 
     # ------------------------------------------------------------- internals
-    def _check_open(self) -> None:
+    def _anchor(self, pose: PoseMessage) -> Callable[[float], WireFrame]:
+        """Create the engine at the first pose; the builder of its frame given ``server_ms``.
+
+        A closed session has no row either, so this is where it refuses to step.
+        """
         if self._closed:
             raise ArcRdwError(f"session {self.session_id} is closed; it steps no more poses")
-
-    def _anchor(self, pose: PoseMessage) -> Callable[[float], WireFrame]:
-        """Create the engine at the first pose; the builder of its frame given ``server_ms``."""
-        self._check_open()
         x, y = pose.x, pose.z
         self._note_stepped(pose.t, x, y)
         engine = self._create_engine(np.array([[x, y]]), np.array([heading_from_yaw(pose.yaw)]))
@@ -452,7 +452,7 @@ def advance_sessions(
     replies: list[WireFrame | None] = [None] * len(work)
     recorded = _Recorded()
     for depth in range(max(len(arrivals) for _, arrivals in work)):
-        groups: dict[Shelf, list[tuple[int, Arrival, bool]]] = {}
+        groups: dict[Shelf, list[_Member]] = {}
         for index, (session, arrivals) in enumerate(work):
             if depth >= len(arrivals):
                 continue
@@ -460,7 +460,7 @@ def advance_sessions(
             replied = depth == len(arrivals) - 1
             row = session._row
             if row is not None:
-                groups.setdefault(row.shelf, []).append((index, arrival, replied))
+                groups.setdefault(row.shelf, []).append(_Member(index, arrival, replied, row.index))
                 continue
             wire = session._anchor(arrival.pose)(_elapsed_ms(start))
             _settle(work, index, arrival, replied, wire, replies, recorded)
@@ -478,7 +478,7 @@ def advance_sessions(
 def _step_group(
     work: Sequence[tuple[LiveSession, Sequence[Arrival]]],
     shelf: Shelf,
-    members: list[tuple[int, Arrival, bool]],
+    members: list[_Member],
     start: float,
     replies: list[WireFrame | None],
     recorded: _Recorded,
@@ -490,8 +490,8 @@ def _step_group(
     headset this way 90 times a second; a pose that jumped too far to be
     walked re-anchors its session instead of being stepped.
     """
-    sessions = [work[index][0] for index, _, _ in members]
-    poses = [arrival.pose for _, arrival, _ in members]
+    sessions = [work[m.slot][0] for m in members]
+    poses = [m.arrival.pose for m in members]
     t = [pose.t for pose in poses]
     x = [pose.x for pose in poses]
     z = [pose.z for pose in poses]
@@ -502,7 +502,7 @@ def _step_group(
     walked = jump <= DISCONTINUITY_SLACK_M + DISCONTINUITY_SPEED_MPS * dt
     if not walked.all():
         for k in np.flatnonzero(~walked).tolist():
-            index, arrival, replied = members[k]
+            index, arrival, replied, _ = members[k]
             build = sessions[k]._reanchor(arrival.pose, float(jump[k]), float(dt[k]))
             _settle(work, index, arrival, replied, build(_elapsed_ms(start)), replies, recorded)
         keep = np.flatnonzero(walked).tolist()
@@ -518,9 +518,8 @@ def _step_group(
     position = np.empty((len(members), 2))
     position[:, 0] = x_arr
     position[:, 1] = z_arr
-    rows = [session._row for session in sessions]
     frame = shelf.step(
-        np.array([row.index for row in rows if row is not None]),
+        np.array([m.row for m in members]),
         position,
         headings_from_yaws(np.array(yaw)),
         dt=dt,
@@ -528,15 +527,15 @@ def _step_group(
     server_ms = _elapsed_ms(start)
     columns = wire_columns(frame)
     seqs = [pose.seq for pose in poses]
-    for (index, _, replied), wire in zip(
+    for (index, _, replied, _), wire in zip(
         members, wire_frames(columns, seqs, server_ms), strict=True
     ):
         if replied:
             replies[index] = wire
     recorded.add_batch(
         sessions,
-        _PoseColumns(seqs, t, [arrival.received_at for _, arrival, _ in members], x, z, yaw),
-        [replied for _, _, replied in members],
+        _PoseColumns(seqs, t, [m.arrival.received_at for m in members], x, z, yaw),
+        [m.replied for m in members],
         columns,
         server_ms,
     )
@@ -557,6 +556,15 @@ def _settle(
     session = work[index][0]
     if session._sink is not None:
         recorded.add_one(session, arrival, replied, wire)
+
+
+class _Member(NamedTuple):
+    """A session's pose in a batch step: its place in the work, and its shelf row."""
+
+    slot: int
+    arrival: Arrival
+    replied: bool
+    row: int
 
 
 class _PoseColumns(NamedTuple):
