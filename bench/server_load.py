@@ -12,25 +12,35 @@ stepped), against
 
 so the controller's cost shows as a ratio. Both run as subprocesses on free
 loopback ports, with uvicorn_config's default WebSocket implementation and
-loop. The load generator is asyncio (uvloop if installed) in ``--workers``
+loop, and both are up for the whole round: every headset count connects its
+headsets to every target at once, and the targets take turns sending, a
+slice of ``--slice-s`` (1 s) each, until each has had ``--seconds``. A
+shared machine's load changes within seconds, so targets measured in
+alternate seconds of one run see the same machine, where whole runs one
+after another did not. A session's walk goes on across its pauses (its
+poses' client times keep their 1/90 s steps), so the server sees one
+continuous walk with gaps in arrival.
+
+The load generator is asyncio (uvloop if installed) in ``--workers``
 processes on the same machine, so on a small machine it competes with the
 server for CPU; to take as little as it can, it speaks WebSocket through
 ``load_client.py`` (pose frames built before the run, replies read in place)
 rather than a client library. The server's own CPU time comes from
-``/proc/<pid>/stat``.
+``/proc/<pid>/stat``, read before and after the interleaved run: a target
+at rest answers nothing but pings, which costs next to nothing.
 
-Prints per run: poses sent and frames received per second, round trip
-p50/p99/max (from sending the pose a frame answers), server CPU microseconds
-per pose sent and per frame served (they part when the server coalesces),
-the load generator's CPU in cores (its processes' CPU seconds per second of
-sending: what it leaves the server on a small machine),
+Prints per run: poses sent and frames received per second of sending,
+round trip p50/p99/max (from sending the pose a frame answers), server CPU
+microseconds per pose sent and per frame served (they part when the server
+coalesces), the load generator's CPU in cores (its processes' CPU seconds
+per second of sending: what it leaves the server on a small machine),
 frames lost: poses whose seq no frame reached (with coalescing a frame for
 seq s answers every pose up to s), which must be 0, and headsets that failed.
 
 Run: ``python bench/server_load.py [--headsets 50,100,200] [--seconds 10] [--workers 2]
-[--step-interval-ms 2,8] [--rounds 3]``. With ``--rounds`` every target is
-visited that many times in turn, on fresh servers each round, and the medians
-are printed too.
+[--step-interval-ms 2,8] [--rounds 3] [--slice-s 1]``. With ``--rounds`` every
+target is measured that many times, on fresh servers each round, and the
+medians are printed too.
 """
 
 from __future__ import annotations
@@ -84,6 +94,21 @@ class HeadsetResult:
     error: str | None = None
 
 
+@dataclass(frozen=True)
+class Turns:
+    """When a target's headsets send: slice ``turn`` of every ``turns`` slices of ``slice_s``."""
+
+    turn: int
+    turns: int
+    slice_s: float
+
+    def offset(self, k: int) -> float:
+        """Seconds from the run's start to pose ``k`` (before the headset's own phase)."""
+        per_slice = max(1, round(self.slice_s * RATE_HZ))
+        slice_index, within = divmod(k, per_slice)
+        return (slice_index * self.turns + self.turn) * self.slice_s + within / RATE_HZ
+
+
 def walks(seconds: float) -> list[list[bytes]]:
     """:data:`WALKS` simulated ARC walks in paper-c at 90 Hz, as ready-to-send pose frames."""
     layout = builtin_layout("paper-c")
@@ -98,9 +123,9 @@ def walks(seconds: float) -> list[list[bytes]]:
 
 
 async def headset(
-    url: str, hello: str, poses: list[bytes], phase: float, start: float
+    url: str, hello: str, poses: list[bytes], phase: float, start: float, turns: Turns
 ) -> HeadsetResult:
-    """One headset: connect, send a pose every 1/90 s from ``start + phase``, read frames."""
+    """One headset: connect, send pose k at ``start + phase + turns.offset(k)``, read frames."""
     result = HeadsetResult()
     sent_at = np.zeros(len(poses))
     newest = -1
@@ -134,7 +159,7 @@ async def headset(
             if welcome["type"] != "welcome":
                 raise RuntimeError(f"refused: {welcome}")
             for k, pose in enumerate(poses):
-                delay = start + phase + k / RATE_HZ - loop.time()
+                delay = start + phase + turns.offset(k) - loop.time()
                 if delay > 0:
                     await asyncio.sleep(delay)
                 if client.closed.done():
@@ -154,9 +179,15 @@ async def headset(
 
 
 def run_share(
-    url: str, walks_: list[list[bytes]], indices: list[int], total: int, start: float
-) -> tuple[list[HeadsetResult], float]:
-    """One load-generator process: the headsets ``indices`` of ``total``, and its CPU seconds."""
+    urls: list[str],
+    walks_: list[list[bytes]],
+    indices: list[int],
+    total: int,
+    start: float,
+    slice_s: float,
+) -> tuple[list[list[HeadsetResult]], float]:
+    """One load-generator process: headsets ``indices`` of ``total`` on every target
+    (``urls``, taking turns), the results per target, and the process's CPU seconds."""
     if importlib.util.find_spec("uvloop"):
         import uvloop
 
@@ -167,17 +198,25 @@ def run_share(
         )
     )
 
-    async def main() -> list[HeadsetResult]:
+    async def main() -> list[list[HeadsetResult]]:
         # The loop's clock is monotonic like time.monotonic(); convert the shared start.
         loop_start = asyncio.get_running_loop().time() + (start - time.monotonic())
-        return list(
-            await asyncio.gather(
-                *(
-                    headset(url, hello, walks_[i % WALKS], i / (total * RATE_HZ), loop_start)
-                    for i in indices
+        per_target = [
+            [
+                headset(
+                    url,
+                    hello,
+                    walks_[i % WALKS],
+                    i / (total * RATE_HZ),
+                    loop_start,
+                    Turns(turn, len(urls), slice_s),
                 )
-            )
-        )
+                for i in indices
+            ]
+            for turn, url in enumerate(urls)
+        ]
+        results = await asyncio.gather(*(h for target in per_target for h in target))
+        return [list(results[j * len(indices) : (j + 1) * len(indices)]) for j in range(len(urls))]
 
     cpu = time.process_time()
     results = asyncio.run(main())
@@ -191,7 +230,8 @@ class Run:
     seconds: float
     results: list[HeadsetResult]
     cpu_s: float
-    #: CPU seconds of the load generator's processes, for the same run.
+    #: CPU seconds of the load generator's processes while this target sent
+    #: (their whole run's share: the targets send equally long).
     load_cpu_s: float
 
     @property
@@ -230,28 +270,34 @@ class Run:
 
 
 def load(
-    server: BenchServer,
+    servers: list[tuple[str, BenchServer]],
     walks_: list[list[bytes]],
     headsets: int,
     workers: int,
     seconds: float,
-    label: str,
-) -> Run:
+    slice_s: float,
+) -> list[Run]:
+    """``headsets`` headsets on every server of ``servers`` (label, server), taking turns."""
     shares = [list(range(w, headsets, workers)) for w in range(workers)]
+    urls = [server.url for _, server in servers]
     start = time.monotonic() + 2.0  # every headset connected before the first pose
-    before = cpu_seconds(server.pid)
+    before = [cpu_seconds(server.pid) for _, server in servers]
     context = multiprocessing.get_context("fork")
     with context.Pool(workers) as pool:
         parts = pool.starmap(
-            run_share, [(server.url, walks_, share, headsets, start) for share in shares]
+            run_share, [(urls, walks_, share, headsets, start, slice_s) for share in shares]
         )
-    cpu = cpu_seconds(server.pid) - before
-    results = [r for part, _ in parts for r in part]
-    for r in results:
-        if r.error:
-            print(f"  headset error: {r.error}")
-            break
-    return Run(label, headsets, seconds, results, cpu, sum(c for _, c in parts))
+    after = [cpu_seconds(server.pid) for _, server in servers]
+    load_cpu = sum(c for _, c in parts) / len(servers)
+    runs = []
+    for j, (label, _) in enumerate(servers):
+        results = [r for per_target, _ in parts for r in per_target[j]]
+        for r in results:
+            if r.error:
+                print(f"  {label} headset error: {r.error}")
+                break
+        runs.append(Run(label, headsets, seconds, results, after[j] - before[j], load_cpu))
+    return runs
 
 
 def main() -> None:
@@ -277,6 +323,25 @@ def main() -> None:
             "print the medians: a shared machine's load then hits every target alike"
         ),
     )
+    parser.add_argument(
+        "--slice-s",
+        type=float,
+        default=1.0,
+        help=(
+            "seconds each target sends before the next takes its turn (every target's "
+            "server is up and connected throughout)"
+        ),
+    )
+    parser.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="LABEL=DIR",
+        help=(
+            "also measure the arc server of another checkout (its root DIR first on "
+            "PYTHONPATH), labelled LABEL: to compare a change side by side"
+        ),
+    )
     args = parser.parse_args()
     counts = [int(c) for c in args.headsets.split(",")]
     intervals = [ms for ms in args.step_interval_ms.split(",") if ms]
@@ -288,18 +353,36 @@ def main() -> None:
     targets += [
         (f"arc@{ms}ms", "arc", {k: v.format(ms) for k, v in fixed.items()}) for ms in intervals
     ]
+    for spec in args.variant:
+        label, _, root = spec.partition("=")
+        targets.append((label, "arc", {"PYTHONPATH": str(Path(root).resolve())}))
     with tempfile.TemporaryDirectory(prefix="arc-rdw-load-") as tmp:
         for round_ in range(args.rounds):
-            for label, app, env in [*targets, ("echo", "echo", {})]:
-                directory = Path(tmp) / f"{label}-{round_}"
-                with BenchServer(directory, app=app, ws=DEFAULT_WS, loop=loop, env=env) as server:
-                    for n in counts:
-                        runs.append(load(server, walks_, n, args.workers, args.seconds, label))
-                        print(runs[-1].row(), flush=True)
+            with contextlib.ExitStack() as stack:
+                servers = [
+                    (
+                        label,
+                        stack.enter_context(
+                            BenchServer(
+                                Path(tmp) / f"{label}-{round_}",
+                                app=app,
+                                ws=DEFAULT_WS,
+                                loop=loop,
+                                env=env,
+                            )
+                        ),
+                    )
+                    for label, app, env in [*targets, ("echo", "echo", {})]
+                ]
+                for n in counts:
+                    for run in load(servers, walks_, n, args.workers, args.seconds, args.slice_s):
+                        runs.append(run)
+                        print(run.row(), flush=True)
 
     print(
         f"\n{DEFAULT_WS} + {loop}, {args.seconds:g} s at {RATE_HZ:g} Hz per headset, "
-        f"{args.workers} load-generator processes, {args.rounds} round(s)"
+        f"{args.workers} load-generator processes, {args.rounds} round(s), "
+        f"targets taking turns every {args.slice_s:g} s"
     )
     print(
         f"{'target':<12} {'headsets':>8} {'poses/s':>9} {'frames/s':>9} {'p50 ms':>8} "
