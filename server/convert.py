@@ -23,9 +23,9 @@ Unity's ``eulerAngles.y``; server headings to ``[-π, π)``, as
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from itertools import repeat
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import orjson
@@ -251,6 +251,10 @@ class WireFrame(NamedTuple):
         """
         if not self._plainly_valid():
             return encode_message(self.message())  # raises for what is not allowed
+        return self._dumps()
+
+    def _dumps(self) -> str:
+        """The wire text of a frame known to be valid."""
         return orjson.dumps(
             {
                 "type": "frame",
@@ -294,6 +298,48 @@ class WireFrame(NamedTuple):
             and 0 <= self.seq <= MAX_SEQ
             and (self.reset_state == "none" or self.reset_target_yaw is not None)
         )
+
+
+class _CheckedWireFrame(WireFrame):
+    """A :class:`WireFrame` of a batch whose numbers all passed :meth:`WireFrame.to_json`'s
+    checks at once (:func:`_plainly_valid_columns`), so its text skips them.
+
+    A copy with changed fields (``_replace`` builds through ``_make``) is a
+    plain WireFrame again, checked when written.
+    """
+
+    __slots__ = ()
+
+    # Deliberately not a _CheckedWireFrame: its numbers may have changed.
+    @classmethod
+    def _make(cls, iterable: Iterable[Any]) -> WireFrame:  # type: ignore[override]
+        return WireFrame._make(iterable)
+
+    def to_json(self) -> str:
+        return self._dumps()
+
+
+#: Bound on every number of a batch checked at once: eleven of them sum to a finite total.
+_CHECKED_BOUND = 1e300
+#: Rows of rig_x, rig_z, virtual_x and virtual_z in ``np.stack(columns[:10])``.
+_COORDINATE_ROWS = [0, 1, 3, 4]
+
+
+def _plainly_valid_columns(c: WireColumns, seqs: Sequence[int], server_ms: float) -> bool:
+    """Whether every row passes :meth:`WireFrame._plainly_valid` (or stricter), in a few calls.
+
+    A batch that fails is written frame by frame, each checked on its own,
+    so this may refuse more than the per-frame check does, never less.
+    """
+    magnitude = np.abs(np.stack(c[:10]))  # rig_x ... alignment
+    return bool(
+        0.0 <= server_ms <= _CHECKED_BOUND
+        and magnitude.max() <= _CHECKED_BOUND  # NaN fails every comparison
+        and magnitude[_COORDINATE_ROWS].max() <= MAX_ABS_COORDINATE
+        and c.alignment.min() >= 0.0
+        and min(seqs) >= 0
+        and max(seqs) <= MAX_SEQ
+    )
 
 
 #: The reset fields of a frame without a reset.
@@ -391,25 +437,25 @@ def wire_frames(
     events: list[int] = c.reset.tolist()
     if len(seqs) != len(events):
         raise ValueError(f"{len(seqs)} seqs for {len(events)} rows")
+    if not events:
+        return []
+    kind = _CheckedWireFrame if _plainly_valid_columns(c, seqs, server_ms) else WireFrame
     if not any(events):
         # Not strict: the constant columns repeat; the others have one value per row.
         plain = zip(seqs, *values, *map(repeat, _NO_RESET_VALUES), repeat(server_ms), strict=False)
-        return list(map(_new_tuple, repeat(WireFrame), plain))
-    targets = c.target_yaw.tolist()
-    directions = c.direction.tolist()
-    progress = c.progress.tolist()
+        return list(map(_new_tuple, repeat(kind), plain))
+    # The reset fields as columns too, None where a row has no reset.
     states = [_STATE_NAMES[event] for event in events]
-    resets = (
-        _NO_RESET_VALUES
-        if event == 0
-        else (states[i], targets[i], RESET_DIRECTIONS[directions[i]], progress[i])
-        for i, event in enumerate(events)
+    targets = [t if e else None for e, t in zip(events, c.target_yaw.tolist(), strict=True)]
+    directions = [
+        RESET_DIRECTIONS[d] if e else None
+        for e, d in zip(events, c.direction.tolist(), strict=True)
+    ]
+    progress = [f if e else None for e, f in zip(events, c.progress.tolist(), strict=True)]
+    rows = zip(
+        seqs, *values, states, targets, directions, progress, repeat(server_ms), strict=False
     )
-    rows = (
-        (seq, *row, *reset, server_ms)
-        for seq, row, reset in zip(seqs, zip(*values, strict=True), resets, strict=True)
-    )
-    return list(map(_new_tuple, repeat(WireFrame), rows))
+    return list(map(_new_tuple, repeat(kind), rows))
 
 
 def wire_frame(frame: Frame, *, seq: int, server_ms: float, row: int = 0) -> WireFrame:

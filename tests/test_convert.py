@@ -27,7 +27,9 @@ from server.convert import (
     reset_status,
     rig_from_unity,
     rig_to_unity,
+    wire_columns,
     wire_frame,
+    wire_frames,
 )
 from server.engine import Frame, ResetEvent, SessionEngine
 from server.layouts import load_layout
@@ -214,3 +216,36 @@ def test_wire_frames_write_exactly_the_validated_message() -> None:
     ):
         with pytest.raises(ValidationError):
             bad.to_json()
+
+
+@pytest.mark.parametrize(
+    ("column", "value"),
+    [("alignment", math.nan), ("rig_x", 1e9), ("curvature", math.inf), ("alignment", -0.5)],
+)
+def test_a_bad_number_in_a_batch_is_refused_by_its_own_frame(column: str, value: float) -> None:
+    """Frames of a batch are checked together; one forbidden number must still
+    make that frame's text raise, and leave its batch-mates' texts as they were."""
+    layout = load_layout("paper-c")
+    engine = SessionEngine(
+        layout, "arc", phys_pos=np.array([[3.0, -3.0], [2.0, -2.5], [1.0, -2.0]]), phys_heading=0.4
+    )
+    frame = engine.step(engine.phys_pos + 0.01, engine.phys_heading, dt=0.02)
+    columns = wire_columns(frame)
+    good = [wire.to_json() for wire in wire_frames(columns, [4, 5, 6], 0.3)]
+    spoiled = getattr(columns, column).copy()
+    spoiled[1] = value
+    frames = wire_frames(columns._replace(**{column: spoiled}), [4, 5, 6], 0.3)
+    assert [frames[0].to_json(), frames[2].to_json()] == [good[0], good[2]]
+    with pytest.raises(ValidationError):
+        frames[1].to_json()
+
+
+def test_a_changed_copy_of_a_checked_frame_is_checked_again() -> None:
+    layout = load_layout("paper-c")
+    engine = SessionEngine(layout, "arc", phys_pos=np.array([[3.0, -3.0]]), phys_heading=0.4)
+    wire = wire_frame(engine.step(engine.phys_pos + 0.01, 0.4, dt=0.02), seq=1, server_ms=0.2)
+    json.loads(wire.to_json())
+    with pytest.raises(ValidationError):
+        wire._replace(server_ms=-1.0).to_json()
+    with pytest.raises(ValidationError):
+        wire._replace(seq=-1).to_json()
