@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import gc
 import importlib.util
+import logging
 import socket
 from typing import Any, Literal
 
@@ -23,6 +24,7 @@ import uvicorn
 from fastapi import FastAPI
 from uvicorn.config import LOGGING_CONFIG
 
+from .allocator import keep_freed_memory
 from .app import close_open_sessions, create_app
 from .settings import Settings
 from .storage import require_driver
@@ -33,6 +35,8 @@ __all__ = ["DEFAULT_WS", "ArcRdwServer", "WsImplementation", "serve", "uvicorn_c
 WsImplementation = Literal["websockets-sansio", "websockets", "wsproto"]
 #: The one arc-rdw uses: the sans-I/O ``websockets`` protocol (docs/server.md says why).
 DEFAULT_WS: WsImplementation = "websockets-sansio"
+
+logger = logging.getLogger(__name__)
 
 
 def _log_config(level: str) -> dict[str, Any]:
@@ -84,7 +88,8 @@ class ArcRdwServer(uvicorn.Server):
     """
 
     async def startup(self, sockets: list[socket.socket] | None = None) -> None:
-        """Start listening, then move everything built so far out of the GC's sight.
+        """Start listening, move everything built so far out of the GC's sight,
+        and have freed memory kept for reuse.
 
         The app, its services and every imported module are built by now and
         live as long as the process. Left in the collector's oldest
@@ -92,11 +97,15 @@ class ArcRdwServer(uvicorn.Server):
         happens every few tens of seconds and stalled the event loop for
         about 90 ms (measured at 100 headsets), a backlog every headset
         felt. Frozen (:func:`gc.freeze`), a full collection only walks what
-        the sessions created since.
+        the sessions created since. Batch steps of many headsets otherwise
+        fault their numpy temporaries' pages in anew each time
+        (:mod:`server.allocator`).
         """
         await super().startup(sockets)
         gc.collect()
         gc.freeze()
+        if not keep_freed_memory():
+            logger.info("the C library is not glibc: freed memory is returned at once")
 
     async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
         for server in self.servers:

@@ -1,0 +1,91 @@
+"""Freed memory kept for reuse: batch steps of many headsets do not fault their pages in anew.
+
+Each case runs in its own interpreter, since the allocator's settings last
+for the life of a process.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+# Page faults per alignment-ray cast of 100 users on paper-c (the biggest
+# temporaries of a batch step), after a warm-up, starting from glibc's default
+# thresholds; the mode says what the process did then.
+_SCRIPT = textwrap.dedent(
+    """
+    import asyncio, resource, sys
+    import numpy as np
+    from server.geometry import AlignmentRays
+    from server.layouts import builtin_layout
+
+    def faults_per_cast() -> float:
+        layout = builtin_layout("paper-c")
+        rays = AlignmentRays(layout.physical.edges, layout.virtual.edges)
+        rng = np.random.default_rng(0)
+        pos, heading = rng.uniform(-2, 2, (100, 2)), rng.uniform(-3, 3, 100)
+        for _ in range(50):
+            rays.cast(pos, heading, pos, heading, 1e4)
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        for _ in range(200):
+            rays.cast(pos, heading, pos, heading, 1e4)
+        return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 200
+
+    from server.allocator import keep_freed_memory
+
+    # glibc's default thresholds, fixed: left to adjust themselves, they
+    # depend on what the process allocated before (imports included).
+    assert keep_freed_memory(128 * 1024, 128 * 1024)
+    mode = sys.argv[1]
+    if mode == "keep":
+        assert keep_freed_memory()
+    if mode == "server":
+        from conftest import make_settings
+        from server_process import free_port
+        from server.runner import ArcRdwServer, uvicorn_config
+
+        server = ArcRdwServer(uvicorn_config(make_settings(sys.argv[2], port=free_port())))
+
+        async def main() -> float:
+            serving = asyncio.create_task(server.serve())
+            while not (server.started or serving.done()):
+                await asyncio.sleep(0.01)
+            assert server.started, "the server did not start"
+            faults = faults_per_cast()
+            server.should_exit = True
+            await asyncio.wait_for(serving, 15)
+            return faults
+
+        print(asyncio.run(main()))
+    else:
+        print(faults_per_cast())
+    """
+)
+
+
+def _faults(mode: str, tmp_path: Path) -> float:
+    tests = Path(__file__).parent
+    done = subprocess.run(
+        [sys.executable, "-c", _SCRIPT, mode, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tests.parent,
+        env={"PYTHONPATH": str(tests), "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    return float(done.stdout.split()[-1])
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc")
+def test_a_server_keeps_freed_memory_so_large_batches_do_not_fault(tmp_path: Path) -> None:
+    """By default glibc gives a step's freed temporaries back to the kernel and
+    faults them in again on the next step; the server keeps them."""
+    assert _faults("none", tmp_path) > 20  # what the server avoids
+    assert _faults("keep", tmp_path) < 1
+    assert _faults("server", tmp_path) < 1
