@@ -233,13 +233,16 @@ class AlignmentRays:
 
     Forward, left (+90 deg) and right (-90 deg) of a heading, cast in two
     environments at once (the physical one from the physical pose, the
-    virtual one from the virtual pose): the same distances as
-    :func:`ray_distances` with those three directions in each, bit for bit,
-    for about half the work. The right ray lies on the left ray's line, so
-    one line intersection serves both (the right ray's parameter is the left
-    one's negation, exactly); the two edge sets are stacked so that every
-    array operation covers both environments, on contiguous ``(B, E)``
-    blocks (the edge constants are kept broadcast to the largest batch seen).
+    virtual one from the virtual pose): the distances of
+    :func:`ray_distances` with those three directions in each, by the same
+    arithmetic, for about half the work (a zero distance is always +0.0
+    here). The right ray lies on the left ray's line, so one line
+    intersection serves both (the right ray's parameter is the left one's
+    negation, exactly); the two edge sets are stacked so that every array
+    operation covers both environments. Arrays are edge-major, ``(E, B)``:
+    the edge constants broadcast down the rows, and the nearest hit of each
+    ray is a reduction across rows, which runs over contiguous users rather
+    than along many short rows.
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> phys, virt = AlignmentRays(square, square).cast(
@@ -249,26 +252,16 @@ class AlignmentRays:
     ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
     """
 
-    __slots__ = ("_bounds", "_edges", "_first", "_rows", "_second", "_sizes")
+    __slots__ = ("_edges", "_first", "_second", "_sizes")
 
     def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
         self._first, self._second = first, second
         self._sizes = np.array([first.size, second.size], dtype=np.intp)
-        self._bounds = np.array([0, first.size], dtype=np.intp)
-        # ax, ay, dx, dy of both edge sets, one row per user: (4, rows, E).
+        # ax, ay, dx, dy of both edge sets, a column each: (4, E, 1).
         fields = ("ax", "ay", "dx", "dy")
         self._edges = np.stack(
             [np.concatenate([getattr(first, f), getattr(second, f)]) for f in fields]
-        )[:, None, :]
-        self._rows = 1
-
-    def _edge_rows(self, b: int) -> FloatArray:
-        if b > self._rows:
-            self._edges = np.ascontiguousarray(
-                np.broadcast_to(self._edges[:, :1], (4, b, self._edges.shape[2]))
-            )
-            self._rows = b
-        return self._edges[:, :b]
+        )[:, :, None]
 
     def cast(
         self,
@@ -281,25 +274,26 @@ class AlignmentRays:
         """``(B, 3)`` distances forward, left and right in the first and the
         second environment, each capped at ``cap``; ``inf`` where a ray hits nothing."""
         b = heading1.shape[0]
-        if self._first.size == 0 or self._second.size == 0:
+        first = self._first.size
+        if first == 0 or self._second.size == 0:
             return _three_rays(self._first, pos1, heading1, cap), _three_rays(
                 self._second, pos2, heading2, cap
             )
-        ax, ay, dx, dy = self._edge_rows(b)  # (B, E) each
-        # Per user and environment: origin x, y, then sin h, cos h, -sin h, so
+        ax, ay, dx, dy = self._edges  # (E, 1) each
+        # Per environment and user: origin x, y, then sin h, cos h, -sin h, so
         # that the forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
-        q = np.empty((5, b, 2))
-        q[0:2, :, 0] = pos1.T
-        q[0:2, :, 1] = pos2.T
-        q[3, :, 0] = heading1
-        q[3, :, 1] = heading2
+        q = np.empty((5, 2, b))
+        q[0:2, 0] = pos1.T
+        q[0:2, 1] = pos2.T
+        q[3, 0] = heading1
+        q[3, 1] = heading2
         np.sin(q[3], out=q[2])
         np.cos(q[3], out=q[3])
         np.negative(q[2], out=q[4])
-        qe = q.repeat(self._sizes, axis=2)  # (5, B, E)
+        qe = q.repeat(self._sizes, axis=1)  # (5, E, B)
         wx = ax - qe[0]
         wy = ay - qe[1]
-        ux, uy = qe[3:5], qe[2:4]  # (2, B, E): forward and left
+        ux, uy = qe[3:5], qe[2:4]  # (2, E, B): forward and left
         # The operations of ray_distances, in the same order.
         denom = ux * dy
         denom -= uy * dx
@@ -318,13 +312,16 @@ class AlignmentRays:
             hit = t >= 0.0
             hit[:2] &= on_edge
             hit[2] &= on_edge[1]
-            # Misses become NaN (x 0/0), which fmin skips: far cheaper than a
-            # masked assignment, and a hit keeps its exact value (x 1).
-            t *= np.divide(hit, hit)
-            out = np.fmin.reduceat(t, self._bounds, axis=2)  # (3, B, 2)
-        np.fmin(out, cap, out=out)  # a ray that hit nothing (NaN) gets the cap, as min(inf, cap)
-        rays = out.transpose(2, 1, 0).copy()  # (2, B, 3)
-        return rays[0], rays[1]
+        # Misses become NaN, which fmin skips; a ray that hit nothing (all
+        # NaN) gets the cap, as min(inf, cap) would.
+        t = np.where(hit, t, np.nan)
+        rays = np.empty((2, 3, b))  # environment, ray, user
+        np.fmin.reduce(t[:, :first], axis=1, out=rays[0])
+        np.fmin.reduce(t[:, first:], axis=1, out=rays[1])
+        np.fmin(rays, cap, out=rays)
+        rays += 0.0  # -0.0 (an origin on an edge's line) is +0.0, whichever edge came first
+        out = rays.transpose(0, 2, 1).copy()  # (2, B, 3)
+        return out[0], out[1]
 
 
 def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:

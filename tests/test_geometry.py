@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, MultiPoint, Point, Polygon
 
 from server.geometry import (
+    AlignmentRays,
     EdgeSet,
     FloatArray,
     headings_to_vectors,
@@ -369,3 +370,43 @@ def test_segments_cross_matches_shapely(
         if near < 1e-9 or 0.0 < boundary.distance(seg) < 1e-9:
             continue
         assert bool(got[i]) == seg.intersects(boundary)
+
+
+# --- AlignmentRays ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["paper-a", "paper-b", "paper-c"])
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), batch=st.integers(1, 140), on_edges=st.booleans())
+def test_alignment_rays_are_ray_distances_forward_left_and_right(
+    name: str, seed: int, batch: int, on_edges: bool
+) -> None:
+    """The engine's six rays in one computation give what casting each ray on its
+    own gives, users standing exactly on edges and at vertices included, and a
+    zero distance is never -0.0 (it would show as "-0.0" in a frame)."""
+    layout = builtin_layout(name)
+    phys_edges, virt_edges = layout.physical.edges, layout.virtual.edges
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-6.0, 6.0, (batch, 2))
+    virt = rng.uniform(-8.0, 8.0, (batch, 2))
+    heading = rng.choice([0.0, math.pi / 2, -math.pi / 2, math.pi], batch)
+    virt_heading = rng.uniform(-4.0, 4.0, batch)
+    if on_edges:
+        k = rng.integers(0, phys_edges.size, batch)
+        along = rng.choice([0.0, 0.5, 1.0], batch)
+        e = phys_edges
+        pos = np.column_stack([e.ax[k] + along * e.dx[k], e.ay[k] + along * e.dy[k]])
+        k = rng.integers(0, virt_edges.size, batch)
+        virt = np.column_stack([virt_edges.ax[k], virt_edges.ay[k]])
+    cap = 1e4
+    rays_ = AlignmentRays(phys_edges, virt_edges)
+    phys, virtual = rays_.cast(pos, heading, virt, virt_heading, cap)
+    for edges, origin, angle, got in (
+        (phys_edges, pos, heading, phys),
+        (virt_edges, virt, virt_heading, virtual),
+    ):
+        c, s = np.cos(angle), np.sin(angle)  # forward, left and right, exactly
+        directions = np.stack([np.stack([c, s], 1), np.stack([-s, c], 1), np.stack([s, -c], 1)], 1)
+        expected = np.minimum(ray_distances(edges, origin, directions), cap)
+        np.testing.assert_array_equal(got, expected)
+        assert not np.signbit(got).any()
