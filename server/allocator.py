@@ -19,7 +19,6 @@ process instead of going back to the system.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 
 __all__ = ["MMAP_THRESHOLD", "TRIM_THRESHOLD", "keep_freed_memory"]
 
@@ -44,11 +43,10 @@ def keep_freed_memory(
     with large batches. Setting either threshold also stops glibc from
     adjusting them itself, which is the point.
     """
-    name = ctypes.util.find_library("c")
-    if name is None:
-        return False
     try:
-        libc = ctypes.CDLL(name)
+        # The symbols the interpreter itself was linked with: the C library's
+        # among them, found without ldconfig (which slim images may lack).
+        libc = ctypes.CDLL(None)
         libc.gnu_get_libc_version  # noqa: B018 - only glibc has it
         mallopt = libc.mallopt
     except (OSError, AttributeError):
