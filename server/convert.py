@@ -329,7 +329,9 @@ def _plainly_valid_columns(c: WireColumns, seqs: Sequence[int], server_ms: float
     """Whether every row passes :meth:`WireFrame._plainly_valid` (or stricter), in a few calls.
 
     A batch that fails is written frame by frame, each checked on its own,
-    so this may refuse more than the per-frame check does, never less.
+    so this may refuse more than the per-frame check does, never less. (The
+    per-frame check's last condition, a target for every reset, holds by
+    construction: :func:`wire_frames` gives each reset row its target.)
     """
     magnitude = np.abs(np.stack(c[:10]))  # rig_x ... alignment
     return bool(

@@ -237,8 +237,8 @@ _REQUIRED_COLUMNS = [RECORD_FLOATS.index(name) for name in _REQUIRED_FLOATS]
 _OPTIONAL_COLUMNS = [RECORD_FLOATS.index(name) for name in OPTIONAL_FLOATS]
 #: Column in ``values`` of each float field, by name.
 VALUE_COLUMN: Final = {name: i for i, name in enumerate(RECORD_FLOATS)}
-#: ``flags`` with every optional float's presence bit set (bit 1 + i for the i-th).
 _RECORD_FLOAT_SET = frozenset(RECORD_FLOATS)
+#: ``flags`` with every optional float's presence bit set (bit 1 + i for the i-th).
 _ALL_OPTIONAL_PRESENT = sum(2 << bit for bit in range(len(OPTIONAL_FLOATS)))
 
 

@@ -105,7 +105,7 @@ class ArcRdwServer(uvicorn.Server):
         gc.collect()
         gc.freeze()
         if not keep_freed_memory():
-            logger.info("the C library is not glibc: freed memory is returned at once")
+            logger.info("malloc thresholds not set (not glibc?): freed memory goes back at once")
 
     async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
         for server in self.servers:
