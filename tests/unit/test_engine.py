@@ -132,6 +132,31 @@ def test_replaying_the_walkers_poses_reproduces_its_frames() -> None:
     assert resets == result.resets
 
 
+def test_a_user_left_out_of_a_step_stays_where_it_was() -> None:
+    """``active`` masks rows out of a step, one user's batch too: the row keeps
+    its pose (physical and virtual) and its next frame is still its first."""
+    layout = load_layout("paper-a")
+    for batch in (1, 3):
+        e = SessionEngine(
+            layout, "arc", phys_pos=np.zeros((batch, 2)), phys_heading=np.zeros(batch)
+        )
+        before_v, before_hv = e.virt_pos, e.virt_heading
+        moved = np.full((batch, 2), 0.05)
+        idle = np.zeros(batch, dtype=bool)
+        idle[0] = True  # row 0 is left out
+        frame = e.step(moved, np.full(batch, 0.1), dt=0.05, active=~idle)
+        assert e.phys_pos[0].tolist() == [0.0, 0.0]
+        assert e.phys_heading[0] == 0.0
+        assert frame.virt_pos[0].tolist() == before_v[0].tolist()
+        assert frame.virt_heading[0] == before_hv[0]
+        assert frame.virtual_distance[0] == 0.0
+        assert e.plan().obs.first[0]
+        if batch > 1:
+            assert e.phys_pos[1].tolist() == [0.05, 0.05]
+            assert frame.virtual_distance[1] > 0.0
+            assert not e.plan().obs.first[1]
+
+
 def test_bad_inputs_are_refused() -> None:
     layout = load_layout("paper-a")
     e = SessionEngine(layout, "arc", phys_pos=np.array([[0.0, 0.0]]), phys_heading=0.0)

@@ -31,6 +31,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from arc_rdw.core import step_kernel
 from arc_rdw.core.controllers import (
     Controller,
     Observation,
@@ -49,27 +50,14 @@ from arc_rdw.core.geometry import (
     wrap_angle,
 )
 from arc_rdw.core.layouts import Layout
-from arc_rdw.core.motion import physical_motion, virtual_motion
-from arc_rdw.core.resets import (
-    ResetQuery,
-    Resetter,
-    create_resetter,
-    last_in_order,
-    side_order,
-)
+from arc_rdw.core.motion import physical_motion, time_steps
+from arc_rdw.core.resets import ResetQuery, Resetter, create_resetter, side_order
+from arc_rdw.core.step_kernel import STARTED, TIE_DISTANCE, advance, trigger
 from arc_rdw.protocol.errors import EngineError
 
 __all__ = ["EngineParams", "Frame", "Plan", "ResetEvent", "SessionEngine"]
 
 TWO_PI = 2.0 * math.pi
-#: Virtual turns smaller than this (rad) are rounding, not a user turning; they
-#: must not count as a turn for ARC's rotation-gain smoothing.
-_TURN_EPSILON = 1e-9
-#: Cosine between the heading and an edge's inward normal above which the
-#: user counts as walking into that edge.
-_TOWARD_EPSILON = 1e-9
-#: Edges this close to the nearest distance (metres) tie with it (a vertex).
-_TIE_DISTANCE = 1e-9
 #: A reset turn with at most one view step (and this slack, rad) left is on its last step.
 _LAST_STEP_SLACK = 1e-9
 #: SessionEngine attributes holding per-user arrays (first axis = user):
@@ -96,17 +84,18 @@ class ResetEvent(IntEnum):
     """What a frame did about resets, per user."""
 
     #: Not resetting.
-    NONE = 0
+    NONE = step_kernel.NONE
     #: A reset started on this frame (target heading and direction are set).
-    STARTED = 1
+    STARTED = step_kernel.STARTED
     #: A reset is in progress.
-    PROGRESS = 2
+    PROGRESS = step_kernel.PROGRESS
     #: The reset finished on this frame; the user may walk again.
-    DONE = 3
+    DONE = step_kernel.DONE
 
 
-# Plain ints for the per-frame arrays (enum attribute access is slow).
-_NONE, _STARTED, _PROGRESS, _DONE = (int(e) for e in ResetEvent)
+#: The empty mask that tells the compiled step "every row" (``active``) or
+#: "no row" (``end_reset``).
+_NO_ROWS = np.zeros(0, dtype=bool)
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,6 +201,28 @@ def _as_batch(
     return arr.copy()
 
 
+def _limits(red: Redirection) -> FloatArray:
+    """The redirection's speed thresholds and rate caps as the compiled step reads them."""
+    return np.array(
+        [red.min_walk_speed, red.max_curvature_rate, red.min_turn_rate, red.max_rotation_rate]
+    )
+
+
+#: Physical edges as the compiled trigger reads them (see :func:`_trigger_edges`).
+_TriggerEdges = tuple[
+    FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray
+]
+
+
+def _trigger_edges(layout: Layout) -> _TriggerEdges:
+    """The physical edges as the compiled trigger reads them: starts, vectors,
+    squared lengths and left normals, one contiguous ``(E,)`` array each."""
+    e = layout.physical.edges
+    fields = (e.ax, e.ay, e.dx, e.dy, e.length_sq, e.left_normal[:, 0], e.left_normal[:, 1])
+    ax, ay, dx, dy, length_sq, nx, ny = (np.ascontiguousarray(f, dtype=np.float64) for f in fields)
+    return ax, ay, dx, dy, length_sq, nx, ny
+
+
 class SessionEngine:
     """Redirected walking for ``batch`` users of one layout and one controller.
 
@@ -292,7 +303,10 @@ class SessionEngine:
         self._rays = AlignmentRays(layout.physical.edges, layout.virtual.edges)
         self._clearance = np.full(batch, np.inf)
         #: The author's tie order of the physical edges (without the corner rule).
-        self._side_rank: IntArray | None = None if self.params.corner_rule else side_order(layout)
+        self._side_rank: IntArray = (
+            np.zeros(0, dtype=np.intp) if self.params.corner_rule else side_order(layout)
+        )
+        self._edges = _trigger_edges(layout)
         self._plan: Plan | None = None
         self.start_rows(
             np.ones(batch, dtype=bool),
@@ -499,145 +513,100 @@ class SessionEngine:
             raise EngineError(f"dt must be a positive number of seconds, got {dt!r}")
         plan = self.plan()
         red = plan.redirection
-        if active is not None:
-            new_p = np.where(active[:, None], new_p, self._p)
-            new_hp = np.where(active, new_hp, self._hp)
-
-        dp = new_p - self._p
-        phys_dist = np.hypot(dp[:, 0], dp[:, 1])
-        dtheta = wrap_angle(new_hp - self._hp)
-        vdist, vturn = virtual_motion(red, phys_dist, dtheta, dt)
-
-        # Physical displacement seen through the rig, scaled to virtual metres.
-        # (Column by column: (B, 2) operations broadcasting a (B, 1) factor
-        # run one tiny loop per row.)
-        angle = self._hv - self._hp
-        c, s = np.cos(angle), np.sin(angle)
-        scale = np.divide(vdist, phys_dist, out=np.zeros(b), where=phys_dist > 0.0)
-        dx, dy = dp[:, 0], dp[:, 1]
-        vdx = c * dx
-        vdx -= s * dy
-        vdx *= scale
-        vdy = s * dx
-        vdy += c * dy
-        vdy *= scale
-
-        resetting = self._resetting
-        any_resetting = bool(np.count_nonzero(resetting))
-        translation, curvature = red.translation, red.curvature
-        if red.rotation_ccw is red.rotation_cw:
-            rotation = red.rotation_ccw
-        else:
-            rotation = np.where(dtheta >= 0.0, red.rotation_ccw, red.rotation_cw)
-        if any_resetting:
-            # Rows in a reset: the view turns a full circle while the user
-            # turns the long way round, and the user does not move virtually.
-            # (vturn, vd and vdist are this frame's own arrays; the gains are
-            # the controller's, so they are copied before being overwritten.)
-            rows = resetting.nonzero()[0]
-            ratio = TWO_PI / self._reset_total[rows]
-            turn = dtheta[rows]
-            self._reset_turned[rows] += turn * self._reset_dir[rows]
-            vturn[rows] = turn * ratio
-            vdx[rows] = 0.0
-            vdy[rows] = 0.0
-            vdist[rows] = 0.0
-            translation = translation.copy()
-            translation[rows] = 1.0
-            curvature = curvature.copy()
-            curvature[rows] = 0.0
-            if rotation is red.rotation_ccw:
-                rotation = rotation.copy()
-            rotation[rows] = 1.0 / ratio
-
-        turned = np.abs(vturn) > _TURN_EPSILON
-        if any_resetting:
-            turned &= ~resetting
-        self.controller.commit(plan.obs, red, turned)
-        self._p = new_p
-        self._hp = wrap_angle(new_hp)
+        params = self.params
+        every = _NO_ROWS if active is None else np.asarray(active, dtype=bool)
         v = np.empty((b, 2))
-        np.add(self._v[:, 0], vdx, out=v[:, 0])
-        np.add(self._v[:, 1], vdy, out=v[:, 1])
-        self._v = v
-        self._hv = wrap_angle(self._hv + vturn)
-        if active is None:
-            self._first = np.zeros(b, dtype=bool)
-        else:
-            self._first = self._first & ~active
+        hv = np.empty(b)
+        gains = np.empty((3, b))
+        vdist = np.empty(b)
+        event = np.empty(b, dtype=np.int8)
+        reset = np.empty((3, b))
+        turned = np.empty(b, dtype=bool)
+        rig = np.empty((b, 3))
+        advance(
+            self._p,
+            self._hp,
+            self._v,
+            self._hv,
+            new_p,
+            new_hp,
+            time_steps(dt),
+            every,
+            red.translation,
+            red.curvature,
+            red.rotation_ccw,
+            red.rotation_cw,
+            _limits(red),
+            red.exclusive,
+            self._first,
+            self._resetting,
+            self._forced,
+            _NO_ROWS if end_reset is None else np.asarray(end_reset, dtype=bool),
+            self._reset_dir,
+            self._reset_total,
+            self._reset_turned,
+            self._reset_heading,
+            self._reset_target,
+            params.reset_tolerance,
+            params.seed_after_reset,
+            v,
+            hv,
+            gains,
+            vdist,
+            event,
+            reset,
+            turned,
+            rig,
+        )
+        self.controller.commit(plan.obs, red, turned)
+        self._p, self._hp, self._v, self._hv = new_p, new_hp, v, hv
 
-        event = resetting.view(np.int8) * np.int8(_PROGRESS)  # else _NONE (0)
-        if np.count_nonzero(self._forced):
-            event[self._forced] = _STARTED
-            self._forced = np.zeros(b, dtype=bool)
-        any_done = False
-        if any_resetting:
-            tolerance = self.params.reset_tolerance
-            done = resetting & (self._reset_turned >= self._reset_total - tolerance)
-            if end_reset is not None:
-                done |= resetting & end_reset
-            any_done = bool(np.count_nonzero(done))
-            if any_done:
-                self._hv = np.where(done, self._reset_heading, self._hv)
-                self._resetting = resetting & ~done
-                if self.params.seed_after_reset:
-                    self._first = self._first | done
-                event[done] = _DONE
-
-        prox = edge_proximity(self.layout.physical.edges, self._p)
-        self._clearance = prox.nearest
-        # Only rows within the trigger distance can start a reset; most frames
-        # have none, and then the heading test is skipped.
-        trigger = self._clearance < self.params.trigger_distance
-        if any_resetting:
-            trigger &= ~(self._resetting if self.params.trigger_on_reset_end else resetting)
-        if active is not None:
-            trigger &= active
-        delayed = self.params.trigger_delay > 0
-        due: BoolArray | None = None
-        if delayed and np.count_nonzero(self._pending):
-            # Triggered one frame ago: the reset starts now, after one more step.
-            due = self._pending & ~self._resetting
-            if active is not None:
-                due &= active
-            self._pending = self._pending & ~due
-            trigger &= ~due
-        if np.count_nonzero(trigger):
-            rows = trigger.nonzero()[0]
-            rows = rows[self._approaching(prox, self._clearance, rows)]
-            if rows.size:
-                if delayed:
-                    self._pending[rows] = True
-                else:
-                    trigger = np.zeros(b, dtype=bool)
-                    trigger[rows] = True
-                    self._start_reset(trigger, prox)
-                    event[rows] = _STARTED
-        if due is not None and np.count_nonzero(due):
-            self._start_reset(due, prox)
-            event[due] = _STARTED
-
+        edges = self._edges
+        grid = self.layout.physical.edges.grid
+        if grid is None:
+            clearance = np.empty(b)
+        else:  # nearby edges only; sqrt is monotonic, so the root of the least square
+            clearance = np.sqrt(grid.nearest(new_p[:, 0], new_p[:, 1])[1])
+        start = np.zeros(b, dtype=bool)
+        started = trigger(
+            new_p,
+            new_hp,
+            clearance,
+            grid is None,
+            *edges,
+            self._side_rank,
+            event,
+            self._resetting,
+            self._pending,
+            every,
+            params.trigger_distance,
+            params.trigger_on_reset_end,
+            params.trigger_delay > 0,
+            params.corner_rule,
+            start,
+        )
+        self._clearance = clearance
+        if started:
+            self._start_reset(start, edge_proximity(self.layout.physical.edges, new_p))
+            rows = start.nonzero()[0]
+            event[rows] = STARTED
+            reset[0, rows] = self._reset_target[rows]
+            reset[1, rows] = self._reset_dir[rows]
+            reset[2, rows] = np.clip(self._reset_turned[rows] / self._reset_total[rows], 0.0, 1.0)
         self._plan = None
-        in_reset = event != _NONE
-        progress = self._reset_turned / self._reset_total
-        np.maximum(progress, 0.0, out=progress)
-        np.minimum(progress, 1.0, out=progress)
-        reset_progress = np.where(in_reset, progress, np.nan)
-        if any_done:
-            reset_progress[event == _DONE] = 1.0
         return Frame(
-            rig=self.rig(),
-            virt_pos=self._v.copy(),
-            virt_heading=self._hv.copy(),
-            translation=translation,
-            curvature=curvature,
-            rotation=rotation,
+            rig=rig,
+            virt_pos=v.copy(),
+            virt_heading=hv.copy(),
+            translation=gains[0],
+            curvature=gains[1],
+            rotation=gains[2],
             alignment=plan.obs.alignment,
             virtual_distance=vdist,
             reset=event,
-            reset_target=np.where(in_reset, self._reset_target, np.nan),
-            reset_direction=np.where(in_reset, self._reset_dir, 0.0),
-            reset_progress=reset_progress,
+            reset_target=reset[0],
+            reset_direction=reset[1],
+            reset_progress=reset[2],
         )
 
     # ------------------------------------------------------ rows of a bank
@@ -750,43 +719,12 @@ class SessionEngine:
         engine._key = self._key
         engine._rays = self._rays  # per layout, not per user
         engine._side_rank = self._side_rank
+        engine._edges = self._edges
         engine._last_rays = None
         engine._plan = None
         return engine
 
     # ------------------------------------------------------------- internals
-    def _approaching(
-        self, prox: EdgeProximity, nearest: FloatArray | None = None, rows: IntArray | None = None
-    ) -> BoolArray:
-        """Within the trigger distance and heading into the nearest edge.
-
-        "Into" means against the edge line's normal by more than rounding
-        (walking exactly parallel to a wall must not trigger on a 1e-16
-        cosine). At a convex corner, where two edges tie, the heading must go
-        into both lines: a user passing a corner tangentially is not about to
-        collide with it. Only for ``rows`` (indices) if given, else for every row.
-        """
-        if nearest is None:
-            nearest = prox.nearest
-        if rows is None:
-            rows = np.arange(self.batch)
-        near = nearest[rows]
-        # Edge-major (E, n), as the other proximity arrays; only these rows.
-        distance = prox.distances(rows).T
-        facing = prox.facing(self._hp[rows], rows).T
-        tied = distance <= near + _TIE_DISTANCE
-        if not self.params.corner_rule:
-            # The single nearest edge: the later side in the document at a tie.
-            assert self._side_rank is not None
-            last = last_in_order(tied.T, self._side_rank)
-            into = facing[last, np.arange(rows.shape[0])] < -_TOWARD_EPSILON
-            return np.asarray(into & (near < self.params.trigger_distance))
-        # Toward every tied edge: no tied edge that the heading does not go into.
-        tied &= facing >= -_TOWARD_EPSILON
-        toward = ~tied.any(axis=0)
-        toward &= near < self.params.trigger_distance
-        return toward
-
     def _start_reset(self, rows: BoolArray, prox: EdgeProximity) -> None:
         idx = rows.nonzero()[0]
         distance = prox.distances(idx)
@@ -798,7 +736,7 @@ class SessionEngine:
             virt_heading=virt_heading,
             normals=prox.normals(idx),
             distance=distance,
-            tied=distance <= distance.min(axis=1)[:, None] + _TIE_DISTANCE,
+            tied=distance <= distance.min(axis=1)[:, None] + TIE_DISTANCE,
             close=distance < self.params.trigger_distance,
         )
         target = self.resetter.target_heading(query)

@@ -14,6 +14,11 @@ user's own turn, to which the rotation gain applies::
 
     virtual_distance = physical_distance / translation
     virtual_turn     = (dtheta - curvature * virtual_distance) / rotation
+
+The rules are written once, for one user (:func:`virtual_motion_one`,
+:func:`physical_motion_one`), and compiled (:mod:`arc_rdw.core.compiled`):
+the engine's compiled step calls them for each row, and the batch functions
+here loop them over a batch.
 """
 
 from __future__ import annotations
@@ -22,49 +27,199 @@ import math
 
 import numpy as np
 
+from arc_rdw.core.compiled import compiled
 from arc_rdw.core.controllers.base import Redirection
 from arc_rdw.core.geometry import FloatArray
 
-__all__ = ["physical_motion", "virtual_motion"]
+__all__ = [
+    "physical_motion",
+    "physical_motion_one",
+    "time_steps",
+    "virtual_motion",
+    "virtual_motion_one",
+]
 
 
+@compiled
 def _curvature_injection(
-    red: Redirection,
+    curvature: float,
+    virtual_dist: float,
+    phys_dist: float,
+    dt: float,
+    min_walk_speed: float,
+    max_curvature_rate: float,
+) -> float:
+    """Heading change injected by curvature over ``virtual_dist`` metres: none
+    below the walking-speed threshold, at most the rate cap."""
+    inj = curvature * virtual_dist
+    if min_walk_speed > 0.0 and phys_dist < min_walk_speed * dt:
+        inj = 0.0
+    if math.isfinite(max_curvature_rate):
+        cap = max_curvature_rate * dt
+        inj = max(inj, -cap)
+        inj = min(inj, cap)
+    return inj
+
+
+@compiled
+def _rotation_injection(
+    ccw: float, cw: float, turn: float, dt: float, min_turn_rate: float, max_rotation_rate: float
+) -> float:
+    """Heading change injected into a head turn of ``turn`` rad by the gain of
+    its direction: none below the turn-rate threshold, at most the rate cap."""
+    gain = ccw if turn >= 0.0 else cw
+    inj = (1.0 - 1.0 / gain) * turn
+    if min_turn_rate > 0.0 and abs(turn) < min_turn_rate * dt:
+        inj = 0.0
+    if math.isfinite(max_rotation_rate):
+        cap = max_rotation_rate * dt
+        inj = max(inj, -cap)
+        inj = min(inj, cap)
+    return inj
+
+
+@compiled
+def virtual_motion_one(
+    translation: float,
+    curvature: float,
+    ccw: float,
+    cw: float,
+    phys_dist: float,
+    dtheta: float,
+    dt: float,
+    min_walk_speed: float,
+    max_curvature_rate: float,
+    min_turn_rate: float,
+    max_rotation_rate: float,
+    exclusive: bool,
+) -> tuple[float, float]:
+    """Virtual distance and turn of one user's physical motion under its gains
+    (the gain arguments are one row of a :class:`Redirection`)."""
+    vdist = phys_dist / translation
+    c_inj = _curvature_injection(
+        curvature, vdist, phys_dist, dt, min_walk_speed, max_curvature_rate
+    )
+    if exclusive:  # only the larger of the two injections (the toolkit's rule)
+        r_inj = _rotation_injection(ccw, cw, dtheta, dt, min_turn_rate, max_rotation_rate)
+        if abs(c_inj) >= abs(r_inj):
+            r_inj = c_inj
+        return vdist, dtheta - r_inj
+    own_turn = dtheta - c_inj
+    return vdist, own_turn - _rotation_injection(
+        ccw, cw, own_turn, dt, min_turn_rate, max_rotation_rate
+    )
+
+
+@compiled
+def physical_motion_one(
+    translation: float,
+    curvature: float,
+    ccw: float,
+    cw: float,
+    virtual_dist: float,
+    virtual_turn: float,
+    dt: float,
+    min_walk_speed: float,
+    max_curvature_rate: float,
+    min_turn_rate: float,
+    max_rotation_rate: float,
+) -> tuple[float, float]:
+    """Physical distance and heading change realising one user's virtual walk
+    (``virtual_turn == 0``) or turn in place (``virtual_dist == 0``)."""
+    phys_dist = translation * virtual_dist
+    if virtual_dist > 0.0:
+        walk_turn = _curvature_injection(
+            curvature, phys_dist / translation, phys_dist, dt, min_walk_speed, max_curvature_rate
+        )
+        return phys_dist, walk_turn
+    # Turning in place: solve  dtheta - r_inj(dtheta) = virtual_turn.
+    phi = virtual_turn
+    turn = (ccw if phi >= 0.0 else cw) * phi  # uncapped solution
+    if math.isfinite(max_rotation_rate):
+        cap = max_rotation_rate * dt
+        injected = turn - phi
+        if abs(injected) > cap:
+            turn = (cap if injected > 0.0 else -cap) + phi
+    if min_turn_rate > 0.0 and abs(phi) < min_turn_rate * dt:
+        # Below the threshold nothing is injected, so the head turn is the virtual turn.
+        turn = phi
+    return phys_dist, turn
+
+
+def time_steps(dt: float | FloatArray) -> FloatArray:
+    """``dt`` (one step for all users, or one per user) as the array the
+    compiled loops read: ``(1,)`` for one step, else ``(B,)``."""
+    if isinstance(dt, np.ndarray):
+        return np.ascontiguousarray(dt, dtype=np.float64)
+    return np.array([dt], dtype=np.float64)
+
+
+@compiled
+def _virtual_batch(
+    translation: FloatArray,
+    curvature: FloatArray,
+    ccw: FloatArray,
+    cw: FloatArray,
     phys_dist: FloatArray,
-    dt: float | FloatArray,
-    virtual_dist: FloatArray | None = None,
-) -> FloatArray:
-    """``virtual_dist``, if given, must be ``phys_dist / red.translation`` (already computed)."""
-    if virtual_dist is None:
-        virtual_dist = phys_dist / red.translation
-    inj = red.curvature * virtual_dist
-    if red.min_walk_speed > 0.0:
-        inj[phys_dist < red.min_walk_speed * dt] = 0.0
-    if math.isfinite(red.max_curvature_rate):
-        cap = red.max_curvature_rate * dt
-        np.maximum(inj, -cap, out=inj)
-        np.minimum(inj, cap, out=inj)
-    return inj
+    dtheta: FloatArray,
+    dts: FloatArray,
+    min_walk_speed: float,
+    max_curvature_rate: float,
+    min_turn_rate: float,
+    max_rotation_rate: float,
+    exclusive: bool,
+    vdist: FloatArray,
+    vturn: FloatArray,
+) -> None:
+    stride = 0 if dts.shape[0] == 1 else 1
+    for i in range(phys_dist.shape[0]):
+        vdist[i], vturn[i] = virtual_motion_one(
+            translation[i],
+            curvature[i],
+            ccw[i],
+            cw[i],
+            phys_dist[i],
+            dtheta[i],
+            dts[i * stride],
+            min_walk_speed,
+            max_curvature_rate,
+            min_turn_rate,
+            max_rotation_rate,
+            exclusive,
+        )
 
 
-def _rotation_gain(red: Redirection, turn: FloatArray) -> FloatArray:
-    """Per row, the gain of the turn's direction."""
-    if red.rotation_ccw is red.rotation_cw:
-        return red.rotation_ccw
-    return np.where(turn >= 0.0, red.rotation_ccw, red.rotation_cw)
-
-
-def _rotation_injection(red: Redirection, turn: FloatArray, dt: float | FloatArray) -> FloatArray:
-    inj = 1.0 / _rotation_gain(red, turn)
-    np.subtract(1.0, inj, out=inj)
-    inj *= turn
-    if red.min_turn_rate > 0.0:
-        inj[np.abs(turn) < red.min_turn_rate * dt] = 0.0
-    if math.isfinite(red.max_rotation_rate):
-        cap = red.max_rotation_rate * dt
-        np.maximum(inj, -cap, out=inj)
-        np.minimum(inj, cap, out=inj)
-    return inj
+@compiled
+def _physical_batch(
+    translation: FloatArray,
+    curvature: FloatArray,
+    ccw: FloatArray,
+    cw: FloatArray,
+    virtual_dist: FloatArray,
+    virtual_turn: FloatArray,
+    dts: FloatArray,
+    min_walk_speed: float,
+    max_curvature_rate: float,
+    min_turn_rate: float,
+    max_rotation_rate: float,
+    phys_dist: FloatArray,
+    turn: FloatArray,
+) -> None:
+    stride = 0 if dts.shape[0] == 1 else 1
+    for i in range(virtual_dist.shape[0]):
+        phys_dist[i], turn[i] = physical_motion_one(
+            translation[i],
+            curvature[i],
+            ccw[i],
+            cw[i],
+            virtual_dist[i],
+            virtual_turn[i],
+            dts[i * stride],
+            min_walk_speed,
+            max_curvature_rate,
+            min_turn_rate,
+            max_rotation_rate,
+        )
 
 
 def virtual_motion(
@@ -80,21 +235,32 @@ def virtual_motion(
         Length of the physical displacement, metres.
     dtheta : (B,) array
         Physical heading change, radians, wrapped to ``[-pi, pi)``.
-    dt : float
+    dt : float or (B,) array
         Frame duration, seconds (only the rate thresholds and caps use it).
 
     Returns
     -------
     (virtual_distance, virtual_turn) : two (B,) arrays
     """
-    vdist = phys_dist / red.translation
-    c_inj = _curvature_injection(red, phys_dist, dt, vdist)
-    if red.exclusive:
-        r_inj = _rotation_injection(red, dtheta, dt)
-        np.copyto(r_inj, c_inj, where=np.abs(c_inj) >= np.abs(r_inj))
-        return vdist, dtheta - r_inj
-    own_turn = dtheta - c_inj
-    return vdist, own_turn - _rotation_injection(red, own_turn, dt)
+    n = phys_dist.shape[0]
+    vdist, vturn = np.empty(n), np.empty(n)
+    _virtual_batch(
+        red.translation,
+        red.curvature,
+        red.rotation_ccw,
+        red.rotation_cw,
+        np.ascontiguousarray(phys_dist, dtype=np.float64),
+        np.ascontiguousarray(dtheta, dtype=np.float64),
+        time_steps(dt),
+        float(red.min_walk_speed),
+        float(red.max_curvature_rate),
+        float(red.min_turn_rate),
+        float(red.max_rotation_rate),
+        bool(red.exclusive),
+        vdist,
+        vturn,
+    )
+    return vdist, vturn
 
 
 def physical_motion(
@@ -107,23 +273,21 @@ def physical_motion(
     ``virtual_motion(red, *physical_motion(red, vd, vt, dt), dt)`` returns
     ``(vd, vt)`` up to rounding.
     """
-    phys_dist = red.translation * virtual_dist
-    walk_turn = _curvature_injection(red, phys_dist, dt)
-
-    # Turning in place: solve  dtheta - r_inj(dtheta) = virtual_turn.
-    phi = virtual_turn
-    scaled = _rotation_gain(red, phi) * phi  # uncapped solution
-    turn = scaled
-    if math.isfinite(red.max_rotation_rate):
-        cap = red.max_rotation_rate * dt
-        injected = scaled - phi
-        over = np.abs(injected) > cap
-        np.sign(injected, out=injected)
-        injected *= cap
-        injected += phi
-        np.copyto(turn, injected, where=over)
-    if red.min_turn_rate > 0.0:
-        # Below the threshold nothing is injected, so the head turn is the virtual turn.
-        np.copyto(turn, phi, where=np.abs(phi) < red.min_turn_rate * dt)
-    np.copyto(turn, walk_turn, where=virtual_dist > 0.0)
+    n = virtual_dist.shape[0]
+    phys_dist, turn = np.empty(n), np.empty(n)
+    _physical_batch(
+        red.translation,
+        red.curvature,
+        red.rotation_ccw,
+        red.rotation_cw,
+        np.ascontiguousarray(virtual_dist, dtype=np.float64),
+        np.ascontiguousarray(virtual_turn, dtype=np.float64),
+        time_steps(dt),
+        float(red.min_walk_speed),
+        float(red.max_curvature_rate),
+        float(red.min_turn_rate),
+        float(red.max_rotation_rate),
+        phys_dist,
+        turn,
+    )
     return phys_dist, turn
