@@ -5,17 +5,28 @@ Prints the median and p99 of one frame at a batch of one (a headset) on
 paper-c, on a generated layout of about 2,000 edges per environment and on an
 office floor of about as many (rooms, doorways, desks and columns), and the
 cost per user-frame at a batch of 256 (the simulator). Run:
-``python bench/engine_step.py``. ``bench/edges_curve.py`` shows how the cost
-grows with the number of edges, with and without the spatial index.
+``python bench/engine_step.py [--frames 3000] [--rounds 3] [--variant LABEL=DIR]``:
+with ``--variant`` another checkout's engine (e.g. ``git worktree add
+/tmp/before <commit>``) is measured in turns, each round a fresh process per
+checkout, and the ratio of the medians printed. ``bench/edges_curve.py``
+shows how the cost grows with the number of edges, with and without the
+spatial index.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
+from variants import ROOT, add_variant_argument, source_path, variant_targets
 
 from arc_rdw.core.engine import SessionEngine
 from arc_rdw.core.layouts import Layout, load_layout, prepare
@@ -141,31 +152,89 @@ def time_frames(layout: Layout, batch: int, frames: int) -> np.ndarray:
         h = engine.phys_heading
         resetting = engine.resetting
         dist, dtheta = engine.physical_motion_for(np.where(resetting, 0.0, step), still, 0.05)
-        reset_turn, _ = engine.reset_turn_for(turn)
+        if hasattr(engine, "reset_turn_for"):
+            reset_turn, _ = engine.reset_turn_for(turn)
+        else:  # an engine from before the readings' reset turns: the paper's turn
+            reset_turn = np.minimum(engine.reset_remaining, turn) * engine.reset_direction
         new_p = p + dist[:, None] * np.stack([np.cos(h), np.sin(h)], axis=1)
         engine.step(new_p, h + np.where(resetting, reset_turn, dtheta), dt=0.05)
         out[i] = time.perf_counter() - t0
     return out
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--frames", type=int, default=3_000)
-    args = parser.parse_args()
+LAYOUTS = ("paper-c", "generated-2000", "office-4x8")
+BATCHES = (1, 256)
+
+
+def measure(frames: int) -> dict[str, list[float]]:
+    """Median and p99 (us) of a frame, and the layout's edges (both
+    environments), per layout and batch, keyed ``layout/batch``."""
     layouts = {
         "paper-c": load_layout("paper-c"),
         "generated-2000": generated_layout(),
         "office-4x8": office_layout(),
     }
-    print(
-        f"{'layout':<16}{'edges':>7}{'batch':>7}{'median us':>11}{'p99 us':>9}{'us/user-frame':>15}"
-    )
-    for name, layout in layouts.items():
-        edges = layout.physical.edges.size + layout.virtual.edges.size
-        for batch, frames in ((1, args.frames), (256, max(200, args.frames // 10))):
-            t = time_frames(layout, batch, frames)[50:] * 1e6
-            med, p99 = np.median(t), np.percentile(t, 99)
-            print(f"{name:<16}{edges:>7}{batch:>7}{med:>11.1f}{p99:>9.1f}{med / batch:>15.2f}")
+    out: dict[str, list[float]] = {}
+    for name in LAYOUTS:
+        for batch in BATCHES:
+            n = frames if batch == 1 else max(200, frames // 10)
+            t = time_frames(layouts[name], batch, n)[50:] * 1e6
+            edges = layouts[name].physical.edges.size + layouts[name].virtual.edges.size
+            out[f"{name}/{batch}"] = [float(np.median(t)), float(np.percentile(t, 99)), edges]
+    return out
+
+
+def run_in(root: Path, frames: int) -> dict[str, list[float]]:
+    """:func:`measure` in a fresh process importing ``arc_rdw`` from ``root``."""
+    env = {**os.environ, "PYTHONPATH": source_path(root) + os.pathsep + str(ROOT / "bench")}
+    with tempfile.TemporaryDirectory() as tmp:
+        done = subprocess.run(
+            [sys.executable, __file__, "--frames", str(frames), "--json"],
+            env=env,
+            cwd=tmp,  # not this checkout, whose folders would shadow the variant's
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+    result: dict[str, list[float]] = json.loads(done.stdout)
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", type=int, default=3_000)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
+    add_variant_argument(parser)
+    args = parser.parse_args()
+    if args.json:  # one measurement, for run_in
+        print(json.dumps(measure(args.frames)))
+        return
+    targets = variant_targets(parser, args.variant)
+    runs: dict[str, list[dict[str, list[float]]]] = {label: [] for label, _ in targets}
+    for _ in range(args.rounds):
+        for label, root in targets:
+            runs[label].append(run_in(root, args.frames))
+    head = f"{'layout':<16}{'edges':>7}{'batch':>7}"
+    for label, _ in targets:
+        head += f"{label + ' us':>14}{'p99':>9}{'us/user':>9}"
+    if len(targets) > 1:
+        head += "".join(f"{'x ' + label:>12}" for label, _ in targets[1:])
+    print(head)
+    for name in LAYOUTS:
+        for batch in BATCHES:
+            key = f"{name}/{batch}"
+            edges = int(runs["this"][0][key][2])
+            line = f"{name:<16}{edges:>7}{batch:>7}"
+            medians = {}
+            for label, _ in targets:
+                med = float(np.median([r[key][0] for r in runs[label]]))
+                p99 = float(np.median([r[key][1] for r in runs[label]]))
+                medians[label] = med
+                line += f"{med:>14.1f}{p99:>9.1f}{med / batch:>9.2f}"
+            for label, _ in targets[1:]:
+                line += f"{medians[label] / medians['this']:>12.2f}"
+            print(line)
 
 
 if __name__ == "__main__":
