@@ -368,6 +368,8 @@ class SessionEngine:
         ends there all the same. A live headset turns as it likes; only the
         simulator and the replay's simulated user call this.
         """
+        if not np.count_nonzero(self._resetting):
+            return np.zeros(self.batch), None
         remaining = self.reset_remaining
         direction = self.reset_direction
         if not self.params.reset_last_step_gain:
