@@ -17,15 +17,16 @@ space is computed, so its exposed sides count as wall segments.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from shapely.geometry import Polygon
 
 from arc_rdw.core.controllers.arc import RADIUS_WHY, ROTATION_WHY, TRANSLATION_WHY
 from arc_rdw.core.controllers.base import Controller, ControllerParams, Observation, Redirection
+from arc_rdw.core.controllers.kernels import apf_force, apf_gains
 from arc_rdw.core.controllers.params import ranged
-from arc_rdw.core.geometry import BoolArray, EdgeSet, FloatArray, IntArray, wrap_angle
+from arc_rdw.core.geometry import BoolArray, EdgeSet, FloatArray, IntArray
 from arc_rdw.core.layouts import Environment
 
 __all__ = ["ApfController", "ApfParams", "RepulsionSources", "repulsive_force"]
@@ -54,15 +55,18 @@ class ApfParams(ControllerParams):
 class RepulsionSources:
     """The potential's sources: every wall edge on its own, obstacle edges by obstacle.
 
-    ``group[e]`` numbers the source each edge belongs to; ``starts`` are the
-    first edge of each source (edges are stored source by source) and
-    ``sizes`` their numbers of edges.
+    Edges are stored source by source; ``starts`` are the first edge of each
+    source. ``table`` is the edges as :func:`~arc_rdw.core.controllers.kernels.apf_force`
+    reads them, ``(5, E)``: starts x and y, vectors x and y, squared lengths.
     """
 
     edges: EdgeSet
-    group: IntArray
     starts: IntArray
-    sizes: IntArray
+    table: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        e = self.edges
+        object.__setattr__(self, "table", np.stack([e.ax, e.ay, e.dx, e.dy, e.length_sq]))
 
     @classmethod
     def of(cls, env: Environment) -> RepulsionSources:
@@ -79,15 +83,8 @@ class RepulsionSources:
                 ring = np.asarray(hole.coords)[:-1]
                 rings.append(ring)
                 sizes.append(len(ring))
-        edges = _edges_in_order(rings)
-        group = np.repeat(np.arange(len(sizes)), sizes)
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp)
-        return cls(
-            edges=edges,
-            group=group,
-            starts=starts,
-            sizes=np.asarray(sizes, dtype=np.intp),
-        )
+        return cls(edges=_edges_in_order(rings), starts=starts)
 
     @property
     def count(self) -> int:
@@ -111,42 +108,24 @@ def _edges_in_order(parts: list[FloatArray]) -> EdgeSet:
 
 
 def repulsive_force(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
-    """Negative gradient of ``sum 1/d`` over the sources at ``points`` ``(B, 2)`` -> ``(B, 2)``."""
-    return _repulsion(sources, points, floor).T
+    """Negative gradient of ``sum 1/d`` over the sources at ``points`` ``(B, 2)`` -> ``(B, 2)``.
 
-
-def _repulsion(sources: RepulsionSources, points: FloatArray, floor: float) -> FloatArray:
-    """:func:`repulsive_force` as ``(2, B)``: x components, then y."""
-    # Edge-major, (E, B), so that each operation runs one loop per edge over
-    # all users and the per-source reductions run across rows.
-    e = sources.edges
-    along = e.along_xy
-    # r: from each edge's nearest point to each point, x and y stacked, (2, E, B).
-    r = points.T[:, None, :] - e.start_xy
-    t = r * along
-    t = np.add(t[0], t[1], out=t[0])  # (w . d)
-    t /= e.length_sq[:, None]
-    np.maximum(t, 0.0, out=t)
-    np.minimum(t, 1.0, out=t)
-    r -= t * along
-    d = r * r
-    d = np.add(d[0], d[1], out=d[0])
-    np.sqrt(d, out=d)
-    np.maximum(d, floor, out=d)
-    # Each source acts through its nearest edge; edges tied at a shared vertex
-    # have the same nearest point, so they share the weight.
-    nearest = np.minimum.reduceat(d, sources.starts, axis=0).repeat(sources.sizes, axis=0)
-    is_nearest = d <= nearest
-    cube = d * d
-    cube *= d
-    # Every source has a nearest edge; unless some has two, no edge shares.
-    if np.count_nonzero(is_nearest) != is_nearest.shape[1] * sources.count:
-        cube *= np.add.reduceat(is_nearest, sources.starts, axis=0).repeat(sources.sizes, axis=0)
-    r *= np.divide(is_nearest, cube, out=cube)
-    # Sum over the edges user by user, (2, B, E) contiguous: the summation
-    # order of a row-wise sum.
-    force: FloatArray = r.transpose(0, 2, 1).copy().sum(axis=2)
-    return force
+    Each source acts through its nearest edge; edges tied at a shared vertex
+    have the same nearest point, so they share the weight (the kernel,
+    :func:`~arc_rdw.core.controllers.kernels.apf_force`, states the rule).
+    """
+    n = points.shape[0]
+    force = np.empty((2, n))
+    apf_force()(
+        sources.table,
+        sources.starts,
+        floor,
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.full((n, 2), np.nan),
+        force[0],
+        force[1],
+    )
+    return force.T
 
 
 class ApfController(Controller):
@@ -168,43 +147,29 @@ class ApfController(Controller):
         self._force_x = np.zeros(self.batch)
         self._force_y = np.zeros(self.batch)
         p = self.params
-        # Rotation gains by steering direction (-1, 0, +1), counter-clockwise
-        # and clockwise turns.
-        self._gains = np.array(
-            [
-                [p.away_rotation, 1.0, p.toward_rotation],
-                [p.toward_rotation, 1.0, p.away_rotation],
-            ]
+        # The constants in the order apf_gains reads them.
+        self._k = np.array(
+            [p.curvature_radius, p.against_translation, p.toward_rotation, p.away_rotation]
         )
 
     def plan(self, obs: Observation) -> Redirection:
-        p = self.params
-        pos, at = obs.phys_pos, self._force_at
-        moved = pos[:, 0] != at[:, 0]
-        moved |= pos[:, 1] != at[:, 1]
-        n_moved = np.count_nonzero(moved)
-        if n_moved == moved.shape[0]:
-            self._force_x, self._force_y = _repulsion(self._sources, pos, p.min_distance)
-            self._force_at = pos.copy()
-        elif n_moved:
-            rows = moved.nonzero()[0]
-            at[rows] = pos[rows]
-            force = _repulsion(self._sources, at[rows], p.min_distance)
-            self._force_x[rows] = force[0]
-            self._force_y[rows] = force[1]
+        # Two compiled loops over the users (kernels.apf_force, apf_gains)
+        # around numpy's arctan2, whose last bit the compiled one does not match.
         fx, fy = self._force_x, self._force_y
-        bearing = wrap_angle(np.arctan2(fy, fx) - obs.phys_heading)
-        strength = np.hypot(fx, fy)
-        steer = np.where(strength > 0.0, np.sign(bearing), 0.0)
-        steer[obs.first] = 0.0
-        against = np.abs(bearing) > np.pi / 2
-        against &= ~obs.first
-        translation = np.where(against, p.against_translation, 1.0)
-        # steer is exactly -1, 0 or +1: look the gains up.
-        gains = self._gains.take((steer + 1.0).astype(np.intp), axis=1)
+        apf_force()(
+            self._sources.table,
+            self._sources.starts,
+            self.params.min_distance,
+            obs.phys_pos,
+            self._force_at,
+            fx,
+            fy,
+        )
+        out = np.empty((4, fx.shape[0]))
+        apf_gains()(np.arctan2(fy, fx), obs.phys_heading, fx, fy, obs.first, self._k, out)
         return Redirection(
-            translation=translation,
-            curvature=steer / p.curvature_radius,
-            rotation_ccw=gains[0],
-            rotation_cw=gains[1],
+            translation=out[0],
+            curvature=out[1],
+            rotation_ccw=out[2],
+            rotation_cw=out[3],
         )

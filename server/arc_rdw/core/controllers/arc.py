@@ -25,14 +25,11 @@ from typing import ClassVar
 import numpy as np
 
 from arc_rdw.core.controllers.base import Controller, ControllerParams, Observation, Redirection
+from arc_rdw.core.controllers.kernels import arc_plan
 from arc_rdw.core.controllers.params import ParamValue, flag, ranged
 from arc_rdw.core.geometry import BoolArray
 
 __all__ = ["ArcController", "ArcParams"]
-
-#: Translation, curvature and rotation of a row that is not redirected.
-_IDLE = np.array([[1.0], [0.0], [1.0]])
-
 
 #: Where the gain ranges come from (shared by ARC, S2C and APF).
 TRANSLATION_WHY = (
@@ -106,42 +103,41 @@ class ArcController(Controller):
         if not hasattr(self, "_prev_alignment"):
             self._prev_alignment = np.zeros(self.batch)
             self._prev_rotation = np.ones(self.batch)
+            p = self.params
+            w = p.rotation_smoothing
+            # The constants in the order arc_plan reads them.
+            self._k = np.array(
+                [
+                    p.alignment_tolerance,
+                    p.min_translation,
+                    p.max_translation,
+                    p.curvature_radius,
+                    p.min_rotation,
+                    p.max_rotation,
+                    p.max_rotation if p.equal_counts_as_better else 1.0,
+                    w,
+                    1.0 - w,
+                ]
+            )
         self._prev_alignment[rows] = 0.0
         self._prev_rotation[rows] = 1.0
 
     def plan(self, obs: Observation) -> Redirection:
-        p = self.params
-        d_p, d_v = obs.phys_rays, obs.virt_rays
-        a = obs.alignment
-        idle = obs.first | (a < p.alignment_tolerance)
-        # Rows: translation, curvature, rotation; filled in place, then the
-        # idle rows are overwritten with "no redirection" in one go.
-        out = np.empty((3, a.shape[0]))
-
-        # Distances are capped and non-negative; a virtual user touching a wall
-        # ahead (dV = 0) gets the largest gain rather than a division by zero.
-        ratio = d_p[:, 0] / np.maximum(d_v[:, 0], 1e-9)
-        np.maximum(ratio, p.min_translation, out=ratio)
-        np.minimum(ratio, p.max_translation, out=out[0])
-
-        mis = d_p - d_v  # signed misalignment: forward, left, right
-        left, right = mis[:, 1], mis[:, 2]
-        side = np.sign(left - right)  # +1 curve left, -1 right, 0 none
-        chosen = np.where(side > 0, left, right)
-        np.abs(chosen, out=chosen)
-        np.minimum(chosen, 1.0, out=chosen)
-        chosen *= side
-        np.divide(chosen, p.curvature_radius, out=out[1])
-
-        prev = self._prev_alignment
-        equal = p.max_rotation if p.equal_counts_as_better else 1.0
-        target = np.where(a > prev, p.min_rotation, np.where(a < prev, p.max_rotation, equal))
-        w = p.rotation_smoothing
-        target *= 1.0 - w
-        np.multiply(self._prev_rotation, w, out=out[2])
-        out[2] += target
-
-        np.copyto(out, _IDLE, where=idle)
+        # One compiled loop over the users (kernels.arc_plan): rows are
+        # translation, curvature, rotation. A virtual user touching a wall
+        # ahead (dV = 0) gets the largest translation gain rather than a
+        # division by zero.
+        out = np.empty((3, obs.alignment.shape[0]))
+        arc_plan()(
+            obs.phys_rays,
+            obs.virt_rays,
+            obs.alignment,
+            obs.first,
+            self._prev_alignment,
+            self._prev_rotation,
+            self._k,
+            out,
+        )
         return Redirection(
             translation=out[0],
             curvature=out[1],
