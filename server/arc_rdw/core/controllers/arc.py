@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from arc_rdw.core.controllers.base import Controller, ControllerParams, Observation, Redirection
-from arc_rdw.core.controllers.kernels import arc_plan
+from arc_rdw.core.controllers.kernels import arc_commit, arc_plan
 from arc_rdw.core.controllers.params import ParamValue, flag, ranged
 from arc_rdw.core.geometry import BoolArray
 
@@ -146,6 +146,11 @@ class ArcController(Controller):
         )
 
     def commit(self, obs: Observation, redirection: Redirection, turned: BoolArray) -> None:
-        self._prev_alignment = obs.alignment.copy()
-        if self.params.rotation_memory:
-            self._prev_rotation = np.where(turned, redirection.rotation_ccw, self._prev_rotation)
+        arc_commit()(
+            obs.alignment,
+            turned,
+            redirection.rotation_ccw,
+            self._prev_alignment,
+            self._prev_rotation,
+            self.params.rotation_memory,
+        )

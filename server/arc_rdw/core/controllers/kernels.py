@@ -31,7 +31,7 @@ import numpy as np
 from arc_rdw.core.edge_grid import _compiled
 from arc_rdw.core.geometry import BoolArray, FloatArray, IntArray
 
-__all__ = ["apf_force", "apf_gains", "arc_plan"]
+__all__ = ["apf_force", "apf_gains", "arc_commit", "arc_plan"]
 
 
 @functools.cache
@@ -93,6 +93,31 @@ def arc_plan() -> Callable[
             out[2, i] = prev_rotation[i] * w + target * keep
 
     return plan
+
+
+@functools.cache
+def arc_commit() -> Callable[
+    [FloatArray, BoolArray, FloatArray, FloatArray, FloatArray, bool], None
+]:
+    """ARC's memory of a frame, ``(alignment, turned, rotation, prev_alignment,
+    prev_rotation, memory)``, in place: every row's alignment, and with
+    ``memory`` the rotation gain of each row that ``turned``."""
+
+    @_compiled
+    def commit(
+        alignment: FloatArray,
+        turned: BoolArray,
+        rotation: FloatArray,
+        prev_alignment: FloatArray,
+        prev_rotation: FloatArray,
+        memory: bool,
+    ) -> None:
+        for i in range(alignment.shape[0]):
+            prev_alignment[i] = alignment[i]
+            if memory and turned[i]:
+                prev_rotation[i] = rotation[i]
+
+    return commit
 
 
 @functools.cache
