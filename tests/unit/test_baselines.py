@@ -13,6 +13,7 @@ from shapely.geometry import LineString, Point
 from arc_rdw.core.controllers import ApfController, S2CController, create_controller
 from arc_rdw.core.controllers.apf import repulsive_force
 from arc_rdw.core.controllers.base import Controller, Observation, Redirection
+from arc_rdw.core.controllers.s2c import S2CParams
 from arc_rdw.core.geometry import FloatArray
 from arc_rdw.core.layouts import Layout, load_layout
 
@@ -209,3 +210,117 @@ def test_author_s2c_damps_with_the_mean_of_two_linear_ramps(paper_a: Layout) -> 
     assert math.degrees(red.curvature[0]) == pytest.approx(0.7 * 7.5)
     # The rotation gains are not damped with it.
     assert (red.rotation_ccw[0], red.rotation_cw[0]) == pytest.approx((1.35, 0.81))
+
+
+# ------------------------------------------------- S2C's rule, in numpy
+def _wrap(angle: FloatArray) -> FloatArray:
+    return np.asarray((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+class NumpyS2C:
+    """S2C's plan as written in numpy before it was compiled (the rule in
+    ``docs/specification.md``, "S2C"), one whole-array operation at a time:
+    the oracle the compiled plan must equal bit for bit."""
+
+    def __init__(self, params: S2CParams, centre: FloatArray, batch: int) -> None:
+        self.p = params
+        self.centre = centre
+        self.steer = np.zeros(batch)
+        self.active = np.zeros(batch, dtype=bool)
+        self.target = np.zeros((batch, 2))
+
+    def _to_target(self, o: Observation) -> tuple[FloatArray, FloatArray]:
+        p = self.p
+        to_c = self.centre - o.phys_pos
+        bearing_c = _wrap(np.arctan2(to_c[:, 1], to_c[:, 0]) - o.phys_heading)
+        behind = np.abs(bearing_c) >= math.radians(p.temporary_target_bearing_deg)
+        start = behind & ~self.active if p.temporary_target_memory else behind
+        side = np.where(bearing_c[start] >= 0.0, 1.0, -1.0)
+        ang = o.phys_heading[start] + side * (math.pi / 2)
+        offset = np.stack([np.cos(ang), np.sin(ang)], axis=1) * p.temporary_target_distance
+        self.target[start] = offset + o.phys_pos[start]
+        self.active = behind
+        to_t = np.where(behind[:, None], self.target - o.phys_pos, to_c)
+        return to_t, _wrap(np.arctan2(to_t[:, 1], to_t[:, 0]) - o.phys_heading)
+
+    def _damping(self, bearing: FloatArray, dist: FloatArray) -> FloatArray:
+        p = self.p
+        mag = np.abs(bearing)
+        limit = math.radians(p.bearing_damping_deg)
+        if p.mean_damping:
+            heading = np.minimum(mag / limit, 1.0)
+            return np.asarray(0.5 * (heading + np.minimum(dist / p.distance_damping, 1.0)))
+        damp = np.where(mag >= limit, 1.0, np.sin(mag * (0.5 * math.pi) / limit))
+        return np.asarray(
+            damp * np.where(dist < p.distance_damping, dist / p.distance_damping, 1.0)
+        )
+
+    def plan(self, o: Observation) -> tuple[FloatArray, ...]:
+        p = self.p
+        to_t, bearing = self._to_target(o)
+        dist = np.hypot(to_t[:, 0], to_t[:, 1])
+        proposed = np.sign(bearing) * self._damping(bearing, dist) * p.smoothing
+        steer = self.steer * (1.0 - p.smoothing) + proposed
+        steer[o.first] = 0.0
+        self.steer = steer
+        strength = np.abs(steer) if p.damp_rotation else (steer != 0.0).astype(np.float64)
+        with_gain = 1.0 / (1.0 - strength * p.rotation_with)
+        against_gain = 1.0 / (strength * p.rotation_against + 1.0)
+        ccw = np.where(steer >= 0.0, with_gain, against_gain)
+        cw = np.where(steer >= 0.0, against_gain, with_gain)
+        return np.ones(o.batch), steer / p.curvature_radius, ccw, cw
+
+
+def _bits(a: FloatArray) -> FloatArray:
+    return np.asarray(np.ascontiguousarray(a, dtype=np.float64).view(np.int64))
+
+
+@pytest.mark.parametrize("batch", [1, 5, 256])
+@pytest.mark.parametrize(
+    "params",
+    [
+        S2CParams(),
+        S2CParams.of_reading("author", None, owner="s2c"),
+        S2CParams(temporary_target_memory=False, mean_damping=True, damp_rotation=False),
+        S2CParams.of_reading("author", {"temporary_target_memory": True, "mean_damping": False}),
+    ],
+    ids=["paper", "author", "paper-mixed", "author-mixed"],
+)
+def test_s2c_plan_is_the_numpy_rule_bit_for_bit(
+    paper_a: Layout, params: S2CParams, batch: int
+) -> None:
+    """Random walks past and through the centre (behind it, facing it, on it,
+    first frames), every gain and every state array equal to the bit."""
+    ctrl = S2CController(paper_a, batch, params)
+    oracle = NumpyS2C(params, ctrl._centre.copy(), batch)
+    rng = np.random.default_rng(batch)
+    pos = rng.uniform(-4.0, 4.0, (batch, 2))
+    heading = rng.uniform(-math.pi, math.pi, batch)
+    for frame in range(120):
+        pos = pos + rng.normal(0.0, 0.3, (batch, 2))
+        heading = heading + rng.normal(0.0, 0.6, batch)
+        row = frame % batch
+        if frame % 9 == 4:
+            pos[row] = ctrl._centre  # on the centre: a zero vector to it
+        if frame % 11 == 6:  # facing the centre exactly: a zero bearing
+            to_c = ctrl._centre - pos[row]
+            heading[row] = float(np.arctan2(to_c[1], to_c[0]))
+        o = Observation(
+            phys_pos=pos.copy(),
+            phys_heading=heading.copy(),
+            virt_pos=pos.copy(),
+            virt_heading=heading.copy(),
+            phys_rays=np.ones((batch, 3)),
+            virt_rays=np.ones((batch, 3)),
+            alignment=np.ones(batch),
+            first=rng.random(batch) < 0.05,
+        )
+        red = ctrl.plan(o)
+        got = (red.translation, red.curvature, red.rotation_ccw, red.rotation_cw)
+        for name, g, want in zip(
+            ("translation", "curvature", "ccw", "cw"), got, oracle.plan(o), strict=True
+        ):
+            assert np.array_equal(_bits(g), _bits(want)), f"{name}, frame {frame}"
+        assert np.array_equal(_bits(ctrl._steer), _bits(oracle.steer)), f"steer, frame {frame}"
+        assert np.array_equal(ctrl._temp_active, oracle.active), f"active, frame {frame}"
+        assert np.array_equal(_bits(ctrl._temp_target), _bits(oracle.target)), f"target {frame}"

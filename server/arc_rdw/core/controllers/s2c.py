@@ -23,8 +23,9 @@ centroid as the target even inside an obstacle.
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -34,7 +35,8 @@ from arc_rdw.core.controllers.arc import RADIUS_WHY
 from arc_rdw.core.controllers.base import Controller, ControllerParams, Observation, Redirection
 from arc_rdw.core.controllers.centre import free_centre
 from arc_rdw.core.controllers.params import ParamValue, flag, ranged
-from arc_rdw.core.geometry import BoolArray, FloatArray, wrap_angle
+from arc_rdw.core.edge_grid import _compiled
+from arc_rdw.core.geometry import BoolArray, FloatArray
 
 __all__ = ["S2CController", "S2CParams"]
 
@@ -112,7 +114,14 @@ class S2CParams(ControllerParams):
 
 
 class S2CController(Controller):
-    """Steer-to-centre for a batch of users."""
+    """Steer-to-centre for a batch of users.
+
+    A frame's plan is two compiled per-row loops around numpy's ``arctan2``
+    (:func:`_target_kernel`, then :func:`_gains_kernel`): the arithmetic is
+    a few dozen small operations per row, which as numpy calls cost more
+    than the work at one headset, and ``arctan2`` stays numpy's because
+    numba's (libm's) differs from numpy's in the last bit.
+    """
 
     name = "s2c"
     default_resetter = "reset-to-center"
@@ -130,72 +139,43 @@ class S2CController(Controller):
         self._steer[rows] = 0.0
         self._temp_active[rows] = False
 
-    def _to_target(self, obs: Observation) -> tuple[FloatArray, FloatArray]:
-        """Vector to the centre or temporary target per row, and its bearing;
-        updates the temporary-target state."""
-        p = self.params
-        to_c = self._centre - obs.phys_pos
-        bearing_c = wrap_angle(np.arctan2(to_c[:, 1], to_c[:, 0]) - obs.phys_heading)
-        behind = np.abs(bearing_c) >= math.radians(p.temporary_target_bearing_deg)
-        start = behind if not p.temporary_target_memory else behind & ~self._temp_active
-        if np.count_nonzero(start):
-            side = np.where(bearing_c[start] >= 0.0, 1.0, -1.0)
-            ang = obs.phys_heading[start] + side * (math.pi / 2)
-            offset = np.empty((ang.shape[0], 2))
-            np.cos(ang, out=offset[:, 0])
-            np.sin(ang, out=offset[:, 1])
-            offset *= p.temporary_target_distance
-            offset += obs.phys_pos[start]
-            self._temp_target[start] = offset
-        self._temp_active = behind
-        if not np.count_nonzero(behind):
-            return to_c, bearing_c  # every row steers to the centre
-        to_t = np.where(behind[:, None], self._temp_target - obs.phys_pos, to_c)
-        return to_t, wrap_angle(np.arctan2(to_t[:, 1], to_t[:, 0]) - obs.phys_heading)
-
-    def _damping(self, bearing: FloatArray, dist: FloatArray) -> FloatArray:
-        """Steering strength in [0, 1] from the bearing and distance to the target."""
-        p = self.params
-        mag = np.abs(bearing)
-        damp_limit = math.radians(p.bearing_damping_deg)
-        if p.mean_damping:
-            heading = np.minimum(mag / damp_limit, 1.0)
-            near = np.minimum(dist / p.distance_damping, 1.0)
-            return np.asarray(0.5 * (heading + near))
-        damp = mag * (0.5 * math.pi)
-        damp /= damp_limit
-        np.sin(damp, out=damp)
-        damp[mag >= damp_limit] = 1.0
-        near_rows = dist < p.distance_damping
-        if np.count_nonzero(near_rows):
-            damp = damp * np.where(near_rows, dist / p.distance_damping, 1.0)
-        return damp
-
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
-        to_t, bearing = self._to_target(obs)
-        dist = np.hypot(to_t[:, 0], to_t[:, 1])
-        proposed = np.sign(bearing)
-        proposed *= self._damping(bearing, dist)
-        proposed *= p.smoothing
-        steer = self._steer * (1.0 - p.smoothing)
-        steer += proposed
-        steer[obs.first] = 0.0
-        self._steer = steer
-
-        strength = np.abs(steer) if p.damp_rotation else (steer != 0.0).astype(np.float64)
-        with_gain = strength * p.rotation_with
-        np.subtract(1.0, with_gain, out=with_gain)
-        np.divide(1.0, with_gain, out=with_gain)
-        strength *= p.rotation_against
-        strength += 1.0
-        against_gain = np.divide(1.0, strength, out=strength)
-        ccw_side = steer >= 0.0
-        ccw = np.where(ccw_side, with_gain, against_gain)
-        cw = np.where(ccw_side, against_gain, with_gain)
-        translation = np.empty(obs.batch)
-        translation.fill(1.0)  # (np.ones costs a Python-level call per frame)
-        curvature = steer / p.curvature_radius
+        # The vector to the centre, then (rows whose centre is behind) to the
+        # temporary target, written over it; the bearing's arctan2 is taken
+        # again only if some row changed target.
+        to_t = self._centre - obs.phys_pos
+        to_centre = np.arctan2(to_t[:, 1], to_t[:, 0])
+        behind = _target_kernel()(
+            obs.phys_pos,
+            obs.phys_heading,
+            to_centre,
+            to_t,
+            self._temp_active,
+            self._temp_target,
+            math.radians(p.temporary_target_bearing_deg),
+            p.temporary_target_distance,
+            p.temporary_target_memory,
+        )
+        to_target = np.arctan2(to_t[:, 1], to_t[:, 0]) if behind else to_centre
+        gains = np.empty((4, obs.batch))
+        _gains_kernel()(
+            to_target,
+            obs.phys_heading,
+            to_t,
+            obs.first,
+            self._steer,
+            p.mean_damping,
+            math.radians(p.bearing_damping_deg),
+            p.distance_damping,
+            p.smoothing,
+            p.damp_rotation,
+            p.rotation_with,
+            p.rotation_against,
+            p.curvature_radius,
+            gains,
+        )
+        translation, curvature, ccw, cw = gains
         if not p.toolkit_limits:
             return Redirection(
                 translation=translation, curvature=curvature, rotation_ccw=ccw, rotation_cw=cw
@@ -211,3 +191,112 @@ class S2CController(Controller):
             max_rotation_rate=math.radians(p.max_rotation_rate_deg),
             exclusive=True,
         )
+
+
+@functools.cache
+def _target_kernel() -> Callable[..., int]:
+    """The compiled choice of target, built on first use: per row, the
+    bearing to the centre from its ``arctan2``; with the centre
+    ``temporary_target_bearing_deg`` or more behind, a temporary target
+    ``temporary_target_distance`` away at 90 deg on the centre's side (kept
+    while the centre stays behind, with ``temporary_target_memory``), and
+    ``to_t`` (the vector to the centre on entry) replaced by the vector to
+    it. Updates the temporary-target state in place; returns how many rows
+    aim at a temporary target. Each operation is numpy's, in numpy's order
+    (see :func:`~arc_rdw.core.geometry.wrap_angle`)."""
+
+    @_compiled
+    def target(
+        pos: FloatArray,
+        heading: FloatArray,
+        to_centre: FloatArray,
+        to_t: FloatArray,
+        active: BoolArray,
+        temp: FloatArray,
+        behind_from: float,
+        distance: float,
+        memory: bool,
+    ) -> int:
+        pi = math.pi
+        two_pi = 2.0 * math.pi
+        behind_rows = 0
+        for i in range(heading.shape[0]):
+            bearing = (to_centre[i] - heading[i] + pi) % two_pi - pi
+            behind = abs(bearing) >= behind_from
+            if behind and not (memory and active[i]):
+                side = 1.0 if bearing >= 0.0 else -1.0
+                angle = heading[i] + side * (pi / 2)
+                temp[i, 0] = math.cos(angle) * distance + pos[i, 0]
+                temp[i, 1] = math.sin(angle) * distance + pos[i, 1]
+            active[i] = behind
+            if behind:
+                to_t[i, 0] = temp[i, 0] - pos[i, 0]
+                to_t[i, 1] = temp[i, 1] - pos[i, 1]
+                behind_rows += 1
+        return behind_rows
+
+    return target
+
+
+@functools.cache
+def _gains_kernel() -> Callable[..., None]:
+    """The compiled steering and gains, built on first use: per row, the
+    signed steering signal toward the target (its bearing from its
+    ``arctan2``, damped by bearing and distance, smoothed into ``steer`` in
+    place, zero on a row's first frame) and from it the gains, written to
+    ``gains`` rows translation, curvature, counter-clockwise and clockwise
+    rotation. Each operation is numpy's, in numpy's order."""
+
+    @_compiled
+    def gains(
+        to_target: FloatArray,
+        heading: FloatArray,
+        to_t: FloatArray,
+        first: BoolArray,
+        steer: FloatArray,
+        mean_damping: bool,
+        damp_limit: float,
+        damp_distance: float,
+        smoothing: float,
+        damp_rotation: bool,
+        rotation_with: float,
+        rotation_against: float,
+        radius: float,
+        out: FloatArray,
+    ) -> None:
+        pi = math.pi
+        two_pi = 2.0 * math.pi
+        keep = 1.0 - smoothing
+        for i in range(heading.shape[0]):
+            bearing = (to_target[i] - heading[i] + pi) % two_pi - pi
+            dist = math.hypot(to_t[i, 0], to_t[i, 1])
+            mag = abs(bearing)
+            if mean_damping:  # np.minimum's ramps: NaN stays NaN
+                ramp = mag / damp_limit
+                if ramp > 1.0:
+                    ramp = 1.0
+                near = dist / damp_distance
+                if near > 1.0:
+                    near = 1.0
+                damp = 0.5 * (ramp + near)
+            else:
+                damp = 1.0 if mag >= damp_limit else math.sin(mag * (0.5 * pi) / damp_limit)
+                if dist < damp_distance:
+                    damp = damp * (dist / damp_distance)
+            if bearing > 0.0:
+                sign = 1.0
+            elif bearing < 0.0:
+                sign = -1.0
+            else:
+                sign = bearing  # 0.0 or NaN, as np.sign (a wrapped angle is never -0.0)
+            s = 0.0 if first[i] else steer[i] * keep + sign * damp * smoothing
+            steer[i] = s
+            strength = abs(s) if damp_rotation else 1.0 if s != 0.0 else 0.0
+            toward = 1.0 / (1.0 - strength * rotation_with)
+            away = 1.0 / (strength * rotation_against + 1.0)
+            out[0, i] = 1.0
+            out[1, i] = s / radius
+            out[2, i] = toward if s >= 0.0 else away
+            out[3, i] = away if s >= 0.0 else toward
+
+    return gains
