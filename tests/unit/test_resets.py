@@ -9,7 +9,14 @@ import pytest
 from shapely.geometry import LineString, Point
 
 from arc_rdw.core.engine import Frame, ResetEvent, SessionEngine
-from arc_rdw.core.geometry import FloatArray, edge_proximity, wrap_angle
+from arc_rdw.core.geometry import (
+    BoolArray,
+    FloatArray,
+    edge_proximity,
+    headings_to_vectors,
+    ray_distances,
+    wrap_angle,
+)
 from arc_rdw.core.layouts import Environment, Layout, load_layout
 from arc_rdw.core.resets import (
     ArcResetter,
@@ -17,6 +24,7 @@ from arc_rdw.core.resets import (
     ResetToCenter,
     TurnResetter,
     create_resetter,
+    last_in_order,
     side_order,
 )
 
@@ -312,3 +320,144 @@ def test_the_simulated_users_reset_turn_by_reading(paper_a: Layout, reading: str
         assert frames == 80
         assert off == pytest.approx((1.0 - total / (2 * math.pi)) * TURN)
         assert off > math.radians(0.1)
+
+
+# ------------------------------------------- the resetters' rules, in numpy
+def numpy_normal(q: ResetQuery) -> FloatArray:
+    """The obstacle's normal as written in numpy before it was compiled (NaN
+    where the tied normals cancel, which the wide test tolerances provoke)."""
+    total = np.einsum("ne,nej->nj", q.tied.astype(np.float64), q.normals)
+    with np.errstate(invalid="ignore"):
+        return np.asarray(total / np.hypot(total[:, 0], total[:, 1])[:, None])
+
+
+def numpy_centre_heading(r: ResetToCenter, q: ResetQuery) -> FloatArray:
+    """Reset-to-centre's paper rule, one whole-array operation at a time."""
+    to_c = r.centre - q.phys_pos
+    normal = numpy_normal(q)
+    tangent = normal[:, ::-1] * np.array([-1.0, 1.0])
+    along = np.einsum("nj,nj->n", tangent, to_c)
+    tangent = np.where((along < 0.0)[:, None], -tangent, tangent)
+    into = np.einsum("nj,nj->n", to_c, normal) <= 0.0
+    goal = np.where(into[:, None], tangent, to_c)
+    return np.asarray(np.arctan2(goal[:, 1], goal[:, 0]))
+
+
+def numpy_arc_heading(r: ArcResetter, q: ResetQuery) -> FloatArray:
+    """ARC's reset rule, one whole-array operation at a time."""
+    n = q.phys_heading.shape[0]
+    dirs = np.broadcast_to(r.directions, (n, *r.directions.shape))
+    d_p = ray_distances(r.layout.physical.edges, q.phys_pos, dirs)
+    d_v = ray_distances(
+        r.layout.virtual.edges, q.virt_pos, headings_to_vectors(q.virt_heading)[:, None, :]
+    )
+    dots = np.einsum("kj,nej->nke", r.directions, q.normals) > 1e-6
+    if r.params.away_from_close:
+        from_close = np.all(dots | ~q.close[:, None, :], axis=2)
+        from_tied = np.all(dots | ~q.tied[:, None, :], axis=2)
+        away = np.where(from_close.any(axis=1)[:, None], from_close, from_tied)
+    else:
+        last = last_in_order(q.tied, r.rank)
+        only = np.arange(q.tied.shape[1])[None, :] == last[:, None]
+        away = np.all(dots | ~only[:, None, :], axis=2)
+    diff = np.abs(d_p - d_v)
+    cost = np.where(away, diff, np.inf)
+    if r.params.prefer_longer:
+        preferred = away & (d_p >= d_v)
+        some: BoolArray = np.asarray(preferred.any(axis=1))
+        cost = np.where(some[:, None], np.where(preferred, diff, np.inf), cost)
+    return np.asarray(r.angles[np.argmin(cost, axis=1)])
+
+
+def random_queries(layout: Layout, n: int, count: int, seed: int) -> list[ResetQuery]:
+    """Queries near and on edges and vertices, inside and outside, with few
+    and many tied and close edges (wider tolerances than the engine's)."""
+    rng = np.random.default_rng(seed)
+    segs = layout.physical.edges.segments()
+    out = []
+    for i in range(count):
+        e = rng.integers(0, len(segs), n)
+        t = rng.choice([0.0, 1.0, rng.random()], n)
+        p = segs[e, 0] + t[:, None] * (segs[e, 1] - segs[e, 0])
+        p += rng.choice([0.0, 0.01, 0.5], (n, 1)) * rng.normal(size=(n, 2))
+        prox = edge_proximity(layout.physical.edges, p)
+        d = prox.distance
+        out.append(
+            ResetQuery(
+                phys_pos=p,
+                phys_heading=rng.uniform(-math.pi, math.pi, n),
+                virt_pos=rng.uniform(-4.0, 4.0, (n, 2)),
+                virt_heading=rng.uniform(-math.pi, math.pi, n),
+                normals=prox.normals(),
+                distance=d,
+                tied=d <= d.min(axis=1)[:, None] + (1e-9, 0.4, 3.0)[i % 3],
+                close=d < (0.7, 2.0, 0.05)[i % 3 - 1],
+            )
+        )
+    return out
+
+
+def grid_queries(layout: Layout, centre: FloatArray, count: int, seed: int) -> list[ResetQuery]:
+    """Made-up queries on a coarse grid, to reach the rules' exact boundaries:
+    normals from a few axis and 3-4-5 directions, some cancelling, the
+    centre exactly along or across them, random tied and close sets, and
+    users far outside both environments (rays hit nothing: infinite and NaN
+    costs)."""
+    rng = np.random.default_rng(seed)
+    unit = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [0.6, 0.8], [-0.8, 0.6]])
+    edges = layout.physical.edges.size
+    out = []
+    for i in range(count):
+        n = 1 + i % 4
+        far = i % 5 == 4
+        to_c = rng.integers(-2, 3, (n, 2)).astype(np.float64) * (100.0 if far else 1.0)
+        tied = rng.random((n, edges)) < 0.2
+        tied[np.arange(n), rng.integers(0, edges, n)] = True
+        out.append(
+            ResetQuery(
+                phys_pos=centre - to_c,
+                phys_heading=rng.uniform(-math.pi, math.pi, n),
+                virt_pos=rng.uniform(-4.0, 4.0, (n, 2)) * (100.0 if far else 1.0),
+                virt_heading=rng.choice([0.0, math.pi / 2, 1.0], n),
+                normals=unit[rng.integers(0, len(unit), (n, edges))],
+                distance=rng.random((n, edges)),
+                tied=tied,
+                close=tied | (rng.random((n, edges)) < 0.2),
+            )
+        )
+    return out
+
+
+def _same_bits(a: FloatArray, b: FloatArray) -> bool:
+    return bool(np.array_equal(np.asarray(a).view(np.int64), np.asarray(b).view(np.int64)))
+
+
+@pytest.mark.parametrize("name", ["paper-a", "paper-b", "paper-c"])
+def test_reset_to_centre_is_the_numpy_rule_bit_for_bit(name: str) -> None:
+    layout = load_layout(name)
+    for resetter in (
+        ResetToCenter(layout),
+        create_resetter("reset-to-center", layout, params={"aim_at_free_space": False}),
+    ):
+        assert isinstance(resetter, ResetToCenter)
+        queries = [q for n in (1, 5) for q in random_queries(layout, n, 60, seed=n)]
+        for q in queries + grid_queries(layout, resetter.centre, 200, seed=3):
+            want = numpy_centre_heading(resetter, q)
+            assert _same_bits(resetter.target_heading(q), want), q.phys_pos
+
+
+@pytest.mark.parametrize("name", ["paper-a", "paper-b", "paper-c"])
+@pytest.mark.parametrize("prefer_longer", [True, False])
+@pytest.mark.parametrize("away_from_close", [True, False])
+def test_arc_reset_is_the_numpy_rule_bit_for_bit(
+    name: str, prefer_longer: bool, away_from_close: bool
+) -> None:
+    layout = load_layout(name)
+    params = {"prefer_longer": prefer_longer, "away_from_close": away_from_close}
+    resetter = create_resetter("arc", layout, params=params)
+    assert isinstance(resetter, ArcResetter)
+    queries = [q for n in (1, 5) for q in random_queries(layout, n, 40, seed=10 + n)]
+    for q in queries + grid_queries(layout, np.zeros(2), 100, seed=4):
+        with np.errstate(invalid="ignore"):  # inf - inf where both rays hit nothing
+            want = numpy_arc_heading(resetter, q)
+        assert _same_bits(resetter.target_heading(q), want), q.phys_pos

@@ -15,9 +15,10 @@ the author's simulator does.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -27,6 +28,7 @@ from shapely.geometry import LineString, Point
 from arc_rdw.core.controllers import CONTROLLERS, check_reading
 from arc_rdw.core.controllers.centre import free_centre
 from arc_rdw.core.controllers.params import ParamSet, ParamValue, flag, ranged
+from arc_rdw.core.edge_grid import _compiled
 from arc_rdw.core.geometry import (
     BoolArray,
     FloatArray,
@@ -42,8 +44,6 @@ from arc_rdw.protocol.errors import ControllerError
 #: candidates include the directions exactly parallel to axis-aligned walls,
 #: whose dot product with the normal is ~1e-16 and must not count as "away".
 _AWAY_EPSILON = 1e-6
-#: Multiplies a swapped (y, x) vector into its +90 deg rotation (-y, x).
-_TURN_LEFT = np.array([-1.0, 1.0])
 
 __all__ = [
     "PAIR_SEPARATOR",
@@ -125,6 +125,14 @@ class ResetQuery:
     ``distance`` the distance to it; ``tied`` marks the nearest edge(s) (two at
     a convex corner), ``close`` every edge within the trigger distance (both
     walls in a room corner).
+
+    The normal of the obstacle just hit is the nearest edge's normal, or at a
+    corner the bisector of the tied edges' normals (their sum, normalised).
+    A direction faces away from the obstacle if its dot product with every
+    normal of the edges within the trigger distance exceeds
+    :data:`_AWAY_EPSILON`, where some candidate manages that (so a reset in
+    a room corner does not face the other wall and re-trigger at once), else
+    with every tied edge's.
     """
 
     phys_pos: FloatArray  # (n, 2)
@@ -135,32 +143,6 @@ class ResetQuery:
     distance: FloatArray  # (n, E)
     tied: BoolArray  # (n, E)
     close: BoolArray  # (n, E)
-
-    @property
-    def normal(self) -> FloatArray:
-        """``(n, 2)`` normal of the obstacle just hit: the nearest edge's, or at
-        a corner the bisector of the tied edges' normals."""
-        total = np.einsum("ne,nej->nj", self.tied.astype(np.float64), self.normals)
-        return np.asarray(total / np.hypot(total[:, 0], total[:, 1])[:, None])
-
-    def facing_away(self, directions: FloatArray) -> BoolArray:
-        """``(n, K)``: which of ``directions`` ``(K, 2)`` face away from the obstacle.
-
-        Away from every edge within the trigger distance where some direction
-        manages that (so a reset in a room corner does not face the other
-        wall and re-trigger at once), else away from the nearest edge(s).
-        """
-        dots = np.einsum("kj,nej->nke", directions, self.normals) > _AWAY_EPSILON
-        from_close = np.all(dots | ~self.close[:, None, :], axis=2)
-        from_tied = np.all(dots | ~self.tied[:, None, :], axis=2)
-        usable = from_close.any(axis=1)
-        return np.asarray(np.where(usable[:, None], from_close, from_tied))
-
-    def last_tied(self, rank: IntArray) -> BoolArray:
-        """``(n, E)``: the nearest edge alone, the latest in ``rank``
-        (:func:`side_order`) at a tie: the author's "single nearest edge"."""
-        last = last_in_order(self.tied, rank)
-        return np.asarray(np.arange(self.tied.shape[1])[None, :] == last[:, None])
 
 
 def side_order(layout: Layout) -> IntArray:
@@ -218,7 +200,7 @@ class ArcResetter(Resetter):
 
     Candidates are ``candidates`` fixed world directions ``i * 2*pi/candidates``.
     Only those facing away from the obstacle (``dot(u, normal) > 0``, see
-    :meth:`ResetQuery.facing_away`) are kept. Among them, those with
+    :class:`ResetQuery`) are kept. Among them, those with
     ``dP >= dV(virtual heading)`` are preferred and the one with ``dP``
     closest to ``dV`` wins; if none qualifies, the
     closest over all kept directions (the paper's rule; the author's code
@@ -245,20 +227,21 @@ class ArcResetter(Resetter):
         d_v = ray_distances(
             self.layout.virtual.edges, q.virt_pos, headings_to_vectors(q.virt_heading)[:, None, :]
         )  # (n, 1)
-        if self.params.away_from_close:
-            away = q.facing_away(self.directions)
-        else:
-            dots = np.einsum("kj,nej->nke", self.directions, q.normals) > _AWAY_EPSILON
-            away = np.all(dots | ~q.last_tied(self.rank)[:, None, :], axis=2)
-        diff = np.abs(d_p - d_v)
-        if not self.params.prefer_longer:
-            return np.asarray(self.angles[np.argmin(np.where(away, diff, np.inf), axis=1)])
-        preferred: BoolArray = away & (d_p >= d_v)
-        cost = np.where(preferred, diff, np.inf)
-        fallback = np.where(away, diff, np.inf)
-        use_fallback = ~np.any(preferred, axis=1)
-        cost = np.where(use_fallback[:, None], fallback, cost)
-        return np.asarray(self.angles[np.argmin(cost, axis=1)])
+        out = np.empty(n)
+        _arc_choice_kernel()(
+            self.angles,
+            self.directions,
+            self.rank,
+            q.normals,
+            q.tied,
+            q.close,
+            d_p,
+            d_v,
+            self.params.away_from_close,
+            self.params.prefer_longer,
+            out,
+        )
+        return out
 
 
 class ResetToCenter(Resetter):
@@ -297,13 +280,8 @@ class ResetToCenter(Resetter):
     def target_heading(self, q: ResetQuery) -> FloatArray:
         if self.params.author_rule:
             return self._author_heading(q)
-        to_c = self.centre - q.phys_pos
-        normal = q.normal
-        tangent = normal[:, ::-1] * _TURN_LEFT  # (-n_y, n_x)
-        along = np.einsum("nj,nj->n", tangent, to_c)
-        tangent = np.where((along < 0.0)[:, None], -tangent, tangent)
-        into = np.einsum("nj,nj->n", to_c, normal) <= 0.0
-        goal = np.where(into[:, None], tangent, to_c)
+        goal = np.empty(q.phys_pos.shape)
+        _centre_goal_kernel()(self.centre, q.phys_pos, q.normals, q.tied, goal)
         return np.asarray(np.arctan2(goal[:, 1], goal[:, 0]))
 
     def _author_heading(self, q: ResetQuery) -> FloatArray:
@@ -401,3 +379,142 @@ def create_resetter(
     cls = RESETTERS[name]
     built = cls.params_type.of_reading(check_reading(reading), params, owner=f"resetter {name!r}")
     return cls(layout, built)
+
+
+@functools.cache
+def _arc_choice_kernel() -> Callable[..., None]:
+    """ARC's choice among its candidates, compiled on first use: per row, the
+    candidates facing away (:class:`ResetQuery`; with ``away_from_close``
+    off, away from the single nearest edge, the latest in ``rank`` at a tie,
+    as :func:`last_in_order`), then with ``prefer_longer`` the first of the
+    least ``|dP - dV|`` among those with ``dP >= dV`` if any, else among all
+    kept (numpy's ``argmin``: the first least, or the first NaN). Writes each
+    row's heading to ``out``. Only the row's tied and close edges are
+    tested, so the cost is one pass over the edges plus the candidates
+    against those few; the dot products are numpy's, in its order."""
+
+    @_compiled
+    def choose(
+        angles: FloatArray,
+        directions: FloatArray,
+        rank: IntArray,
+        normals: FloatArray,
+        tied: BoolArray,
+        close: BoolArray,
+        d_p: FloatArray,
+        d_v: FloatArray,
+        away_from_close: bool,
+        prefer_longer: bool,
+        out: FloatArray,
+    ) -> None:
+        eps = _AWAY_EPSILON  # a global: numba takes it as a constant
+        n_dirs = angles.shape[0]
+        n_edges = tied.shape[1]
+        near = np.empty(n_edges, dtype=np.intp)
+        from_close = np.empty(n_dirs, dtype=np.bool_)
+        away = np.empty(n_dirs, dtype=np.bool_)
+        for i in range(tied.shape[0]):
+            if away_from_close:
+                n_close = 0
+                for e in range(n_edges):
+                    if close[i, e]:
+                        near[n_close] = e
+                        n_close += 1
+                usable = False
+                for k in range(n_dirs):
+                    ok = True
+                    for m in range(n_close):
+                        e = near[m]
+                        dx, dy = directions[k, 0], directions[k, 1]
+                        if not dx * normals[i, e, 0] + dy * normals[i, e, 1] > eps:
+                            ok = False
+                            break
+                    from_close[k] = ok
+                    usable = usable or ok
+                n_tied = 0
+                for e in range(n_edges):
+                    if tied[i, e]:
+                        near[n_tied] = e
+                        n_tied += 1
+                for k in range(n_dirs):
+                    if usable:
+                        away[k] = from_close[k]
+                        continue
+                    ok = True
+                    for m in range(n_tied):
+                        e = near[m]
+                        dx, dy = directions[k, 0], directions[k, 1]
+                        if not dx * normals[i, e, 0] + dy * normals[i, e, 1] > eps:
+                            ok = False
+                            break
+                    away[k] = ok
+            else:
+                last = 0
+                best_rank = rank[0] if tied[i, 0] else -1
+                for e in range(1, n_edges):
+                    r = rank[e] if tied[i, e] else -1
+                    if r > best_rank:
+                        last, best_rank = e, r
+                for k in range(n_dirs):
+                    dx, dy = directions[k, 0], directions[k, 1]
+                    away[k] = dx * normals[i, last, 0] + dy * normals[i, last, 1] > eps
+            dv = d_v[i, 0]
+            preferred = False
+            if prefer_longer:
+                for k in range(n_dirs):
+                    if away[k] and d_p[i, k] >= dv:
+                        preferred = True
+                        break
+            pick = 0
+            least = np.inf
+            for k in range(n_dirs):
+                kept = (away[k] and d_p[i, k] >= dv) if preferred else away[k]
+                cost = abs(d_p[i, k] - dv) if kept else np.inf
+                if k == 0:
+                    least = cost
+                elif least == least and (cost < least or cost != cost):
+                    pick, least = k, cost
+            out[i] = angles[pick]
+
+    return choose
+
+
+@functools.cache
+def _centre_goal_kernel() -> Callable[..., None]:
+    """The direction reset-to-centre faces, compiled on first use: per row,
+    the vector to the centre, unless it points into the obstacle just hit
+    (its normal, :class:`ResetQuery`, at or below zero along it); then the
+    obstacle's tangent on the centre's side. Written to ``goal``; its
+    ``arctan2`` stays numpy's. The normal's sum runs over every edge from
+    +0.0 with untied edges weighted 0.0, as numpy's ``einsum`` sums."""
+
+    @_compiled
+    def goal_of(
+        centre: FloatArray,
+        pos: FloatArray,
+        normals: FloatArray,
+        tied: BoolArray,
+        goal: FloatArray,
+    ) -> None:
+        for i in range(pos.shape[0]):
+            cx = centre[0] - pos[i, 0]
+            cy = centre[1] - pos[i, 1]
+            sx = 0.0
+            sy = 0.0
+            for e in range(tied.shape[1]):
+                w = 1.0 if tied[i, e] else 0.0
+                sx += w * normals[i, e, 0]
+                sy += w * normals[i, e, 1]
+            length = math.hypot(sx, sy)
+            nx = sx / length
+            ny = sy / length
+            tx = ny * -1.0  # the normal turned +90 deg
+            ty = nx
+            if tx * cx + ty * cy < 0.0:
+                tx, ty = -tx, -ty
+            if cx * nx + cy * ny <= 0.0:
+                goal[i, 0], goal[i, 1] = tx, ty
+            else:
+                goal[i, 0], goal[i, 1] = cx, cy
+
+    return goal_of
