@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from shapely.geometry import LineString, Point
+import shapely
+from shapely.geometry import Point
 
 from arc_rdw.core.controllers import CONTROLLERS, check_reading
 from arc_rdw.core.controllers.centre import free_centre
@@ -276,6 +277,11 @@ class ResetToCenter(Resetter):
             for e, mid in enumerate(mids):
                 if self._owner[e] < 0 and ring.distance(Point(mid)) < 1e-9:
                     self._owner[e] = k
+        # What the author's rule looks up per reset, computed once: each
+        # obstacle's edges, and each edge's unit direction (row by row, the
+        # operations the rule used per reset).
+        self._sides = tuple(np.flatnonzero(self._owner == k) for k in range(len(env.obstacles)))
+        self._unit = np.array([(b - a) / np.hypot(*(b - a)) for a, b in segs]).reshape(-1, 2)
 
     def target_heading(self, q: ResetQuery) -> FloatArray:
         if self.params.author_rule:
@@ -288,8 +294,9 @@ class ResetToCenter(Resetter):
         """The author's rule, row by row (resets are rare next to frames)."""
         p = self.params
         env = self.layout.physical
-        segs = env.edges.segments()
         nearest = last_in_order(q.tied, self.rank)
+        # The corridor's two sides: +1 and -1 times its offset.
+        signs = np.array([1.0, -1.0])[:, None, None]
         out = np.empty(q.phys_heading.shape[0])
         for i, edge in enumerate(nearest):
             pos = q.phys_pos[i]
@@ -300,20 +307,14 @@ class ResetToCenter(Resetter):
             if owner >= 0 and length > 0.0:
                 obstacle = env.obstacles[owner]
                 side = np.array([-to_c[1], to_c[0]]) / length * (p.corridor_width / 2)
-                blocked = any(
-                    LineString([pos + s * side, self.centre + s * side]).intersects(
-                        obstacle.exterior
-                    )
-                    for s in (1.0, -1.0)
-                )
-                if blocked:
-                    mine = np.flatnonzero(self._owner == owner)
+                corridor = shapely.linestrings(np.array([pos, self.centre])[None] + signs * side)
+                if shapely.intersects(corridor, obstacle.exterior).any():
+                    mine = self._sides[owner]
                     # Nearest side of the obstacle, the first in its own order on a tie.
                     d = q.distance[i, mine]
                     tie = mine[d <= d.min() + 1e-9]
                     e = int(tie[np.argmin(self.rank[tie])])
-                    a, b = segs[e]
-                    t = (b - a) / np.hypot(*(b - a))
+                    t = self._unit[e]
                     options = [pos + s * p.side_step * t for s in (1.0, -1.0)]
                     point = min(options, key=lambda o: float(np.hypot(*(self.centre - o))))
                     point = point + p.nudge * q.normals[i, e]
