@@ -142,8 +142,8 @@ class S2CController(Controller):
     def plan(self, obs: Observation) -> Redirection:
         p = self.params
         # The vector to the centre, then (rows whose centre is behind) to the
-        # temporary target, written over it; the bearing's arctan2 is taken
-        # again only if some row changed target.
+        # temporary target, written over it; arctan2 is taken again only if
+        # some row aims at a temporary target (the others' inputs are unchanged).
         to_t = self._centre - obs.phys_pos
         to_centre = np.arctan2(to_t[:, 1], to_t[:, 0])
         behind = _target_kernel()(
