@@ -28,6 +28,7 @@ from arc_rdw.core.layouts import BUILTIN_LAYOUTS, Layout, builtin_layout, prepar
 from arc_rdw.core.resets import create_resetter, split_pair
 from arc_rdw.protocol.errors import ControllerError
 from arc_rdw.protocol.layout import LayoutDocument
+from arc_rdw.sim.kernels import heatmap_kernel
 from arc_rdw.sim.metrics import PathMetrics, path_metrics
 from arc_rdw.sim.paths import WalkerParams, make_paths
 from arc_rdw.sim.walker import simulate_paths
@@ -145,24 +146,24 @@ def _run_task(task: _Task) -> _TaskResult:
         params=task.walker,
     )
     x_edges, y_edges = _heatmap_edges(layout)
-    counts = np.zeros((len(y_edges) - 1, len(x_edges) - 1), dtype=np.int64)
+    nx, ny = len(x_edges) - 1, len(y_edges) - 1
+    counts = np.zeros((ny, nx), dtype=np.int64)
     flat = counts.reshape(-1)
-    nx = len(x_edges) - 1
+    x0, y0 = float(x_edges[0]), float(y_edges[0])
+    heatmap = heatmap_kernel()
     chunks: list[list[np.ndarray]] = [[] for _ in TRACE_COLUMNS]
-    frame_no: dict[int, int] = {}
+    #: Frames traced so far of each path, by path index.
+    frame_no = np.zeros(max(task.indices) + 1, dtype=np.int64)
 
     def sink(
         slot_path: IntArray, active: np.ndarray, fr: Frame, pos: FloatArray, heading: FloatArray
     ) -> None:
-        ix = np.clip(((pos[:, 0] - x_edges[0]) / HEATMAP_CELL).astype(np.intp), 0, nx - 1)
-        iy = np.clip(((pos[:, 1] - y_edges[0]) / HEATMAP_CELL).astype(np.intp), 0, len(y_edges) - 2)
-        np.add.at(flat, (iy * nx + ix)[active], 1)
+        heatmap(pos, active, x0, y0, HEATMAP_CELL, nx, ny, flat)
         if task.trace:
             rows = np.flatnonzero(active)
             idx = slot_path[rows]
-            numbers = np.array([frame_no.get(int(i), 0) for i in idx])
-            for i in idx:
-                frame_no[int(i)] = frame_no.get(int(i), 0) + 1
+            numbers = frame_no[idx]
+            frame_no[idx] += 1  # a path walks in one slot: no index repeats
             values = (
                 idx,
                 numbers,
@@ -179,7 +180,7 @@ def _run_task(task: _Task) -> _TaskResult:
                 fr.reset[rows],
             )
             for store, value in zip(chunks, values, strict=True):
-                store.append(np.asarray(value))
+                store.append(value)
 
     name, resetter = split_pair(task.controller)
     results = simulate_paths(

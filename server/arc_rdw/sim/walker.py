@@ -20,15 +20,20 @@ import numpy as np
 
 from arc_rdw.core.controllers import ControllerParams, create_controller
 from arc_rdw.core.engine import EngineParams, Frame, ResetEvent, SessionEngine
-from arc_rdw.core.geometry import FloatArray, IntArray, segments_cross, wrap_angle
+from arc_rdw.core.geometry import FloatArray, IntArray, segments_cross
 from arc_rdw.core.layouts import Layout
 from arc_rdw.core.resets import Resetter
+from arc_rdw.sim.kernels import (
+    TOTALS,
+    advance_kernel,
+    hold_kernel,
+    intent_kernel,
+    pose_kernel,
+)
 from arc_rdw.sim.paths import PathSpec, WalkerParams
 
 __all__ = ["FrameSink", "PathResult", "simulate_paths"]
 
-#: Bearings and distances below this are "there" (rounding, not intent).
-_EPS = 1e-12
 _STARTED = int(ResetEvent.STARTED)
 
 #: Called once per frame with (path index per slot, -1 for an idle slot;
@@ -58,45 +63,34 @@ class PathResult:
 class _Totals:
     """Per-slot running totals, flushed into a :class:`PathResult` when a path ends.
 
-    Kept as arrays so the per-frame bookkeeping is a handful of numpy adds
-    instead of a Python loop over users. ``frames`` is not summed: a slot is
-    active on every frame from its path's start to its end, so it is the
-    number of frames since the start; and ``reset_frames`` is the rest of
-    ``frames`` once ``alignment_frames`` (the frames outside a reset) are
-    counted.
+    Kept as one ``(len(TOTALS), B)`` array, which the compiled per-frame step
+    (:func:`~arc_rdw.sim.kernels.advance_kernel`) adds to. ``frames`` is
+    not summed: a slot is active on every frame from its path's start to its
+    end, so it is the number of frames since the start; and ``reset_frames``
+    is the rest of ``frames`` once ``alignment_frames`` (the frames outside a
+    reset) are counted.
     """
 
-    _FIELDS = (
-        "resets",
-        "walking_frames",
-        "physical_distance",
-        "virtual_distance",
-        "alignment_sum",
-        "alignment_frames",
-        "curvature_sum",
-    )
-
     def __init__(self, batch: int) -> None:
-        self.data = {name: np.zeros(batch) for name in self._FIELDS}
+        self.sums = np.zeros((len(TOTALS), batch))
         #: Frame number (of the whole run) at which each slot's path started.
         self.start = np.zeros(batch, dtype=np.int64)
 
     def clear(self, slots: np.ndarray, frame: int) -> None:
-        for arr in self.data.values():
-            arr[slots] = 0.0
+        self.sums[:, slots] = 0.0
         self.start[slots] = frame
 
     def flush(self, slot: int, result: PathResult, frame: int) -> None:
-        d = self.data
+        d = dict(zip(TOTALS, self.sums[:, slot].tolist(), strict=True))
         result.frames = frame - int(self.start[slot])
-        result.resets = int(d["resets"][slot])
-        result.alignment_frames = int(d["alignment_frames"][slot])
+        result.resets = int(d["resets"])
+        result.alignment_frames = int(d["alignment_frames"])
         result.reset_frames = result.frames - result.alignment_frames
-        result.walking_frames = int(d["walking_frames"][slot])
-        result.physical_distance = float(d["physical_distance"][slot])
-        result.virtual_distance = float(d["virtual_distance"][slot])
-        result.alignment_sum = float(d["alignment_sum"][slot])
-        result.curvature_sum = float(d["curvature_sum"][slot])
+        result.walking_frames = int(d["walking_frames"])
+        result.physical_distance = d["physical_distance"]
+        result.virtual_distance = d["virtual_distance"]
+        result.alignment_sum = d["alignment_sum"]
+        result.curvature_sum = d["curvature_sum"]
 
 
 def simulate_paths(
@@ -152,15 +146,11 @@ def simulate_paths(
     walking = np.zeros(batch, dtype=bool)
     active = np.zeros(batch, dtype=bool)
     totals = _Totals(batch)
-    data = totals.data
     #: Frames simulated so far (the frame number of the next frame).
     clock = 0
-    #: No active path can reach ``max_frames`` before this frame.
-    cap_check = 0
 
     def load(slots: np.ndarray) -> None:
         """Give each slot in ``slots`` the next queued path, or retire it."""
-        nonlocal cap_check
         starting = np.zeros(batch, dtype=bool)
         retired = np.zeros(batch, dtype=bool)
         phys = engine.phys_pos
@@ -196,8 +186,6 @@ def simulate_paths(
             # so the rays (most of a frame's cost) are cast for the slots
             # still walking only. Rows are independent; no result changes.
             engine.begin_reset(retired)
-        if np.count_nonzero(active):
-            cap_check = int(totals.start[active].min()) + max_frames
 
     load(np.ones(batch, dtype=bool))
     turn_step = wp.turn_speed * dt
@@ -205,83 +193,71 @@ def simulate_paths(
     # ``walked / dt`` of a walking row, as a float (the curvature rate per frame).
     per_second = 1.0 / dt
     edges = layout.physical.edges
+    intent, pose, hold, advance = intent_kernel(), pose_kernel(), hold_kernel(), advance_kernel()
+    remaining = np.empty(batch)
+    abs_bearing = np.empty(batch)
+    v_turn = np.empty(batch)
+    v_dist = np.empty(batch)
+    close = np.empty(batch, dtype=bool)
+    finished = np.empty(batch, dtype=bool)
 
     while np.count_nonzero(active):
         v, hv = engine.virt_pos, engine.virt_heading
         p, hp = engine.phys_pos, engine.phys_heading
         to = goal - v
-        remaining = np.hypot(to[:, 0], to[:, 1])
-        bearing = wrap_angle(np.arctan2(to[:, 1], to[:, 0]) - hv)
-        abs_bearing = np.abs(bearing)
-        # A turn phase with nothing left to turn becomes a walk on this frame.
-        walking |= abs_bearing <= _EPS
-        v_turn = np.minimum(abs_bearing, turn_step)
-        v_turn *= np.sign(bearing)
-        v_turn[walking] = 0.0
-        v_dist = np.minimum(remaining, walk_step)
-        v_dist *= walking  # 0 where turning
+        # Turn toward the goal by the shorter angle, or walk once facing it.
+        angle = np.arctan2(to[:, 1], to[:, 0])  # numpy's: libm's can differ in the last bit
+        intent(to, angle, hv, walking, turn_step, walk_step, remaining, abs_bearing, v_turn, v_dist)
 
         p_dist, d_theta = engine.physical_motion_for(v_dist, v_turn, dt)
         new_p = np.empty((batch, 2))
-        np.multiply(np.cos(hp), p_dist, out=new_p[:, 0])
-        np.multiply(np.sin(hp), p_dist, out=new_p[:, 1])
-        new_p += p
+        new_h = np.empty(batch)
         resetting = engine.resetting
         # A step that would cross a physical edge forces a reset instead. Only
         # a step longer than the clearance can cross, so test just those rows.
-        close = engine.clearance <= p_dist + _EPS
-        if np.count_nonzero(close):
-            close &= active & ~resetting & walking
-            if np.count_nonzero(close):
-                crossing = np.zeros(batch, dtype=bool)
-                crossing[close] = segments_cross(edges, p[close], new_p[close])
-                if np.count_nonzero(crossing):
-                    engine.begin_reset(crossing)
-                    resetting = engine.resetting
-        new_h = hp + d_theta
-        any_resetting = bool(np.count_nonzero(resetting))
+        clearance = engine.clearance
+        if pose(p, hp, p_dist, d_theta, clearance, active, resetting, walking, new_p, new_h, close):
+            crossing = np.zeros(batch, dtype=bool)
+            crossing[close] = segments_cross(edges, p[close], new_p[close])
+            if np.count_nonzero(crossing):
+                engine.begin_reset(crossing)
+                resetting = engine.resetting
         ending = None
-        if any_resetting:
+        if np.count_nonzero(resetting):
             reset_turn, ending = engine.reset_turn_for(turn_step)
-            reset_turn += hp
-            np.copyto(new_p, p, where=resetting[:, None])
-            np.copyto(new_h, reset_turn, where=resetting)
+            hold(p, hp, reset_turn, resetting, new_p, new_h)
 
         frame = engine.step(new_p, new_h, dt=dt, active=active, end_reset=ending)
         clock += 1
         if sink is not None:
             sink(slot_path, active, frame, new_p, new_h)
 
-        moved = active & ~resetting if any_resetting else active
-        walked = moved & walking
-        arrived = v_dist >= remaining - _EPS
-        arrived &= walked
-        if np.count_nonzero(arrived):
-            k += arrived
-            new_goal = arrived.nonzero()[0]
-            goal[new_goal] = waypoints[new_goal, np.minimum(k[new_goal], max_wp - 1)]
-        turned_fully = abs_bearing <= turn_step
-        turned_fully &= moved
-        walking |= turned_fully
-        walking &= ~arrived
-
-        data["resets"] += frame.reset == _STARTED
-        data["alignment_frames"] += moved
-        np.add(data["alignment_sum"], frame.alignment, out=data["alignment_sum"], where=moved)
-        data["walking_frames"] += walked
-        np.add(data["physical_distance"], p_dist, out=data["physical_distance"], where=walked)
-        vd = frame.virtual_distance
-        np.add(data["virtual_distance"], vd, out=data["virtual_distance"], where=walked)
-        rate = frame.curvature * vd
-        np.abs(rate, out=rate)
-        rate *= per_second
-        np.add(data["curvature_sum"], rate, out=data["curvature_sum"], where=walked)
-
-        finished = k >= n_wp
-        if clock >= cap_check:
-            finished |= clock - totals.start >= max_frames
-        finished &= active
-        if np.count_nonzero(finished):
+        n_finished = advance(
+            active,
+            resetting,
+            walking,
+            v_dist,
+            remaining,
+            abs_bearing,
+            turn_step,
+            k,
+            goal,
+            waypoints,
+            n_wp,
+            frame.reset,
+            _STARTED,
+            frame.alignment,
+            p_dist,
+            frame.virtual_distance,
+            frame.curvature,
+            per_second,
+            totals.sums,
+            totals.start,
+            clock,
+            max_frames,
+            finished,
+        )
+        if n_finished:
             for s in np.flatnonzero(finished):
                 r = results[int(slot_path[s])]
                 totals.flush(int(s), r, clock)
