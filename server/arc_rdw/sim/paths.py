@@ -12,7 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arc_rdw.core.geometry import FloatArray, in_free_space, nearest_edge, segment_edge_distances
+from arc_rdw.core.geometry import (
+    FloatArray,
+    IntArray,
+    in_free_space,
+    nearest_edge,
+    segment_edge_distances,
+)
 from arc_rdw.core.layouts import Environment, Layout
 from arc_rdw.protocol.errors import SimulationError
 
@@ -82,14 +88,9 @@ def generate_path(
             cand = prev + np.stack([dist * np.cos(ang), dist * np.sin(ang)], axis=1)
             ok = in_free_space(env.edges, cand)
             ok &= nearest_edge(env.edges, cand).distance > params.clearance
-            if ok.any():
-                starts = np.broadcast_to(prev, cand.shape)
-                ok &= (
-                    segment_edge_distances(env.edges, starts, cand).min(axis=1)
-                    > params.leg_half_width
-                )
-            if ok.any():
-                prev = cand[int(np.argmax(ok))]
+            chosen = _first_clear_leg(env, prev, cand, np.flatnonzero(ok), params.leg_half_width)
+            if chosen >= 0:
+                prev = cand[chosen]
                 break
         else:
             raise SimulationError(
@@ -98,6 +99,26 @@ def generate_path(
             )
         points[k] = prev
     return points
+
+
+def _first_clear_leg(
+    env: Environment, prev: FloatArray, cand: FloatArray, rows: IntArray, half_width: float
+) -> int:
+    """The first of the candidates ``rows`` whose leg from ``prev`` keeps more than
+    ``half_width`` from every edge, or -1.
+
+    The leg test is most of a path's making, and the first candidate usually
+    passes it, so that one is tested alone and the rest only if it fails. A
+    leg's distances do not depend on the others tested with it, so the choice
+    is the one testing every candidate at once would make.
+    """
+    for part in (rows[:1], rows[1:]):
+        if part.size:
+            starts = np.broadcast_to(prev, (part.size, 2))
+            clear = segment_edge_distances(env.edges, starts, cand[part]).min(axis=1) > half_width
+            if clear.any():
+                return int(part[np.argmax(clear)])
+    return -1
 
 
 def physical_start(env: Environment, rng: np.random.Generator, params: WalkerParams) -> FloatArray:
