@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from arc_rdw.core.geometry import wrap_angle
 from arc_rdw.core.layouts import builtin_layout
+from arc_rdw.sim.kernels import EPS, intent_kernel
 from arc_rdw.sim.paths import WalkerParams, make_paths
 from arc_rdw.sim.runner import HEATMAP_CELL, run_experiment
 from arc_rdw.sim.walker import simulate_paths
@@ -76,3 +78,32 @@ def test_heatmap_counts_every_traced_frame_in_its_cell() -> None:
     expected = np.zeros((ny, nx), dtype=np.int64)
     np.add.at(expected, (iy, ix), 1)
     assert np.array_equal(heat.counts, expected)
+
+
+def test_intent_matches_numpy_at_the_edge_cases() -> None:
+    """The turn/walk decision where it is delicate: on the goal, bearings of
+    +-pi and around the epsilon, distances around one step; the numpy
+    formulas the kernel replaced are the reference."""
+    rng = np.random.default_rng(7)
+    n = 4000
+    to = rng.normal(size=(n, 2)) * rng.choice([1e-14, 1e-3, 0.05, 1.0, 5.0], size=(n, 1))
+    to[:50] = 0.0
+    hv = rng.uniform(-4.0, 4.0, n)
+    angle = np.arctan2(to[:, 1], to[:, 0])
+    hv[50:300] = angle[50:300] - rng.choice([0.0, 1e-12, -1e-12, 2e-12, np.pi, -np.pi], 250)
+    walking = rng.random(n) < 0.3
+    turn_step, walk_step = np.pi / 2 * 0.05, 0.05
+
+    remaining = np.hypot(to[:, 0], to[:, 1])
+    bearing = wrap_angle(angle - hv)
+    abs_bearing = np.abs(bearing)
+    expected_walking = walking | (abs_bearing <= EPS)
+    v_turn = np.minimum(abs_bearing, turn_step) * np.sign(bearing)
+    v_turn[expected_walking] = 0.0
+    v_dist = np.minimum(remaining, walk_step) * expected_walking
+
+    got = [np.empty(n) for _ in range(4)]
+    intent_kernel()(to, angle, hv, walking, turn_step, walk_step, *got)
+    assert np.array_equal(walking, expected_walking)
+    for value, reference in zip(got, (remaining, abs_bearing, v_turn, v_dist), strict=True):
+        assert np.array_equal(value.view(np.int64), reference.view(np.int64))
