@@ -4,11 +4,13 @@ A batch of walkers shares one :class:`~arc_rdw.core.engine.SessionEngine`. Each
 slot walks one path at a time (turn in place toward the next waypoint by the
 shorter angle at 90 deg/s, then walk straight to it at 1 m/s; the last
 sub-step lands on it) and, when its path is done, takes the next queued path
-(Gymnasium-style autoreset by mask), so the batch stays full and the per-frame
-numpy cost is shared by many users. The walker never computes a gain: it asks
-the engine for the physical motion that realises its virtual intent under
-the planned gains (exactly the paper's simulation), and during a reset it
-turns at 90 deg/s in the engine's reset direction until the engine is done.
+(Gymnasium-style autoreset by mask), so the batch stays full and the engine's
+per-frame cost is shared by many users; the walker's own arithmetic is four
+compiled per-row calls a frame (:mod:`arc_rdw.sim.kernels`), cheap at any
+batch size. The walker never computes a gain: it asks the engine for the
+physical motion that realises its virtual intent under the planned gains
+(exactly the paper's simulation), and during a reset it turns at 90 deg/s in
+the engine's reset direction until the engine is done.
 """
 
 from __future__ import annotations
