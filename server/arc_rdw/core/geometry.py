@@ -12,8 +12,10 @@ hits nothing returns ``inf``.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
@@ -216,9 +218,11 @@ def ray_distances(edges: EdgeSet, origins: FloatArray, directions: FloatArray) -
     Returns
     -------
     (B, K) array
-        Distances; ``inf`` where a ray hits nothing. Edges parallel to a ray
-        are ignored: in a closed ring the ray still meets the neighbouring
-        edge at the shared vertex.
+        Distances; ``inf`` where a ray hits nothing, and a zero distance is
+        +0.0. Edges parallel to a ray are ignored: in a closed ring the ray
+        still meets the neighbouring edge at the shared vertex. Through the
+        grid where the set has one (a compiled walk through its cells), else
+        testing every edge (a compiled loop): the same rule either way.
 
     Examples
     --------
@@ -226,91 +230,21 @@ def ray_distances(edges: EdgeSet, origins: FloatArray, directions: FloatArray) -
     >>> ray_distances(square, np.zeros((1, 2)), np.array([[[1.0, 0.0], [0.0, -1.0]]]))
     array([[1., 1.]])
     """
-    ux = directions[:, :, 0, None]
-    uy = directions[:, :, 1, None]
-    if edges.size == 0:
-        return np.full(directions.shape[:2], np.inf)
-    return _cast(edges, origins[:, 0], origins[:, 1], ux, uy, back=False)
-
-
-def _cast(
-    edges: EdgeSet,
-    ox: FloatArray,
-    oy: FloatArray,
-    ux: FloatArray,
-    uy: FloatArray,
-    *,
-    back: bool,
-) -> FloatArray:
-    """First hits ``(n, K)`` (``(n, K + 1)`` with ``back``) of rays from ``(ox, oy)``
-    ``(n,)`` along ``(ux, uy)`` ``(n, K, 1)``: through the grid where there is
-    one (a compiled walk through its cells), else testing every edge."""
     grid = edges.grid
-    if grid is None:
-        return _ray_kernel(
-            edges.ax,
-            edges.ay,
-            edges.dx,
-            edges.dy,
-            ox[:, None, None],
-            oy[:, None, None],
-            ux,
-            uy,
-            back,
-        )
-    # The grid's traversal, one ray at a time (compiled), by the same operations.
-    vx, vy = ux[:, :, 0], uy[:, :, 0]
-    if back:  # the opposite ray: the same line with the direction negated, exactly
-        vx = np.concatenate([vx, -vx[:, -1:]], axis=1)
-        vy = np.concatenate([vy, -vy[:, -1:]], axis=1)
-    return grid.cast(ox, oy, vx, vy)
-
-
-def _ray_kernel(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    ox: FloatArray,
-    oy: FloatArray,
-    ux: FloatArray,
-    uy: FloatArray,
-    back: bool,
-) -> FloatArray:
-    """The one ray-edge rule: nearest hits ``(n, K)`` over the last axis of the
-    edges (``(E,)``, or ``(n, 1, C)`` gathered per row) from origins
-    ``(n, 1, 1)`` along ``(n, K, 1)``; with ``back``, one more ray opposite
-    the last (it lies on the same line, so its parameter is the negation).
-    ``inf`` where a ray hits nothing; a zero distance is +0.0."""
-    wx = ax - ox  # (n, 1, E)
-    wy = ay - oy
-    # In-place arithmetic on the (n, K, E) temporaries: at simulation batch
-    # sizes allocation, not arithmetic, dominates this function.
-    denom = ux * dy
-    denom -= uy * dx  # (n, K, E)
-    s = wx * uy
-    s -= wy * ux
-    # Overflow too: a ray within 1e-308 of parallel gives 1/denom = inf, which
-    # correctly rules that edge out.
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        np.reciprocal(denom, out=denom)
-        t_num = wx * dy
-        t_num -= wy * dx
-        t = np.empty((denom.shape[0], denom.shape[1] + back, denom.shape[2]))
-        np.multiply(t_num, denom, out=t[:, : denom.shape[1]])
-        s *= denom
-        if back:
-            np.negative(t[:, -2], out=t[:, -1])
-    on_edge = s >= -_VERTEX_SLACK
-    on_edge &= s <= 1.0 + _VERTEX_SLACK
-    hit = t >= 0.0
-    hit[:, : on_edge.shape[1]] &= on_edge
-    if back:
-        hit[:, -1] &= on_edge[:, -1]
-    np.copyto(t, np.inf, where=~hit)
-    out = np.asarray(t.min(axis=-1), dtype=np.float64)
-    out += 0.0  # -0.0 (an origin on an edge's line) is +0.0, whichever edge came first
+    if grid is not None:
+        return grid.cast(origins[:, 0], origins[:, 1], directions[:, :, 0], directions[:, :, 1])
+    out = np.empty(directions.shape[:2])
+    _kernels().first_hits(edges.ax, edges.ay, edges.dx, edges.dy, origins, directions, out)
     return out
+
+
+@functools.cache
+def _kernels() -> ModuleType:
+    """:mod:`arc_rdw.core.ray_kernels`, imported on first use: importing it
+    imports numba (about half a second), which importing the core does not."""
+    from arc_rdw.core import ray_kernels
+
+    return ray_kernels
 
 
 class AlignmentRays:
@@ -320,14 +254,11 @@ class AlignmentRays:
     environments at once (the physical one from the physical pose, the
     virtual one from the virtual pose): the distances of
     :func:`ray_distances` with those three directions in each, by the same
-    arithmetic, for about half the work (a zero distance is always +0.0
-    here). The right ray lies on the left ray's line, so one line
-    intersection serves both (the right ray's parameter is the left one's
-    negation, exactly); the two edge sets are stacked so that every array
-    operation covers both environments. Arrays are edge-major, ``(E, B)``:
-    the edge constants broadcast down the rows, and the nearest hit of each
-    ray is a reduction across rows, which runs over contiguous users rather
-    than along many short rows.
+    arithmetic (a zero distance is +0.0), capped. For layouts without a
+    spatial index one compiled call casts all six for every user (the right
+    ray lies on the left ray's line, so one line intersection serves both:
+    its parameter is the left one's negation, exactly); at a headset's batch
+    of one, a call's fixed cost is most of a frame, so there is only one.
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> phys, virt = AlignmentRays(square, square).cast(
@@ -337,16 +268,16 @@ class AlignmentRays:
     ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
     """
 
-    __slots__ = ("_edges", "_first", "_second", "_sizes")
+    __slots__ = ("_edges", "_first", "_kernel", "_second")
 
     def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
         self._first, self._second = first, second
-        self._sizes = np.array([first.size, second.size], dtype=np.intp)
-        # ax, ay, dx, dy of both edge sets, a column each: (4, E, 1).
+        # ax, ay, dx, dy of both edge sets, a row each: (4, E).
         fields = ("ax", "ay", "dx", "dy")
         self._edges = np.stack(
             [np.concatenate([getattr(first, f), getattr(second, f)]) for f in fields]
-        )[:, :, None]
+        )
+        self._kernel = _kernels().alignment_rays
 
     def cast(
         self,
@@ -358,67 +289,14 @@ class AlignmentRays:
     ) -> tuple[FloatArray, FloatArray]:
         """``(B, 3)`` distances forward, left and right in the first and the
         second environment, each capped at ``cap``; ``inf`` where a ray hits nothing."""
-        b = heading1.shape[0]
-        first = self._first.size
-        if first == 0 or self._second.size == 0:
+        if self._first.grid is not None or self._second.grid is not None:
+            # Large environments: each through its index, by the same rule.
             return _three_rays(self._first, pos1, heading1, cap), _three_rays(
                 self._second, pos2, heading2, cap
             )
-        # Per environment and user: origin x, y, then sin h, cos h, -sin h, so
-        # that the forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
-        q = np.empty((5, 2, b))
-        q[0:2, 0] = pos1.T
-        q[0:2, 1] = pos2.T
-        q[3, 0] = heading1
-        q[3, 1] = heading2
-        np.sin(q[3], out=q[2])
-        np.cos(q[3], out=q[3])
-        np.negative(q[2], out=q[4])
-        if self._first.grid is not None or self._second.grid is not None:
-            # Large environments: each through its index, by the same rule.
-            return self._cast_one(self._first, q[:, 0], cap), self._cast_one(
-                self._second, q[:, 1], cap
-            )
-        ax, ay, dx, dy = self._edges  # (E, 1) each
-        qe = q.repeat(self._sizes, axis=1)  # (5, E, B)
-        wx = ax - qe[0]
-        wy = ay - qe[1]
-        ux, uy = qe[3:5], qe[2:4]  # (2, E, B): forward and left
-        # The operations of ray_distances, in the same order.
-        denom = ux * dy
-        denom -= uy * dx
-        s = wx * uy
-        s -= wy * ux
-        t_num = wx * dy
-        t_num -= wy * dx
-        t = np.empty((3, *t_num.shape))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            np.reciprocal(denom, out=denom)
-            np.multiply(t_num, denom, out=t[:2])
-            s *= denom
-            np.negative(t[1], out=t[2])  # the right ray: the left line, backwards
-            on_edge = s >= -_VERTEX_SLACK
-            on_edge &= s <= 1.0 + _VERTEX_SLACK
-            hit = t >= 0.0
-            hit[:2] &= on_edge
-            hit[2] &= on_edge[1]
-        # Misses become NaN, which fmin skips; a ray that hit nothing (all
-        # NaN) gets the cap, as min(inf, cap) would.
-        t = np.where(hit, t, np.nan)
-        rays = np.empty((2, 3, b))  # environment, ray, user
-        np.fmin.reduce(t[:, :first], axis=1, out=rays[0])
-        np.fmin.reduce(t[:, first:], axis=1, out=rays[1])
-        np.fmin(rays, cap, out=rays)
-        rays += 0.0  # -0.0 (an origin on an edge's line) is +0.0, whichever edge came first
-        out = rays.transpose(0, 2, 1).copy()  # (2, B, 3)
+        out = np.empty((2, heading1.shape[0], 3))  # environment, user, ray
+        self._kernel(self._edges, self._first.size, pos1, heading1, pos2, heading2, cap, out)
         return out[0], out[1]
-
-    @staticmethod
-    def _cast_one(edges: EdgeSet, q: FloatArray, cap: float) -> FloatArray:
-        """``(B, 3)`` capped rays of one environment from its rows ``(5, B)`` of ``q``."""
-        ux = np.stack([q[3], q[4]], axis=1)[:, :, None]  # forward, left
-        uy = np.stack([q[2], q[3]], axis=1)[:, :, None]
-        return np.minimum(_cast(edges, q[0], q[1], ux, uy, back=True), cap)
 
 
 def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
@@ -682,49 +560,17 @@ def segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> Bool
 
 
 def segment_edge_distances(edges: EdgeSet, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance ``(n, E)`` between each segment ``a[i]-b[i]`` (``(n, 2)`` ends) and each edge.
+    """Distance ``(n, E)`` between each segment ``a[i]-b[i]`` (``(n, 2)`` ends) and each edge:
+    the least endpoint-to-segment distance of the four, or 0 where the two
+    cross (a compiled loop over the pairs).
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> segment_edge_distances(square, np.array([[0.0, 0.0]]), np.array([[0.5, 0.0]])).tolist()
     [[1.0, 0.5, 1.0, 1.0]]
     """
-    ex0, ey0 = edges.ax, edges.ay
-    ex1, ey1 = edges.ax + edges.dx, edges.ay + edges.dy
-
-    def point_seg(
-        px: FloatArray,
-        py: FloatArray,
-        sx: FloatArray,
-        sy: FloatArray,
-        tx: FloatArray,
-        ty: FloatArray,
-    ) -> FloatArray:
-        vx, vy = tx - sx, ty - sy
-        ll = vx * vx + vy * vy
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(ll > 0, ((px - sx) * vx + (py - sy) * vy) / ll, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        return np.asarray(np.hypot(px - (sx + t * vx), py - (sy + t * vy)))
-
-    ax, ay = a[:, 0, None], a[:, 1, None]
-    bx, by = b[:, 0, None], b[:, 1, None]
-    d = np.minimum.reduce(
-        [
-            point_seg(ax, ay, ex0, ey0, ex1, ey1),
-            point_seg(bx, by, ex0, ey0, ex1, ey1),
-            point_seg(ex0, ey0, ax, ay, bx, by),
-            point_seg(ex1, ey1, ax, ay, bx, by),
-        ]
-    )
-    # Proper crossings have distance zero even though no endpoint is close.
-    rx, ry = bx - ax, by - ay
-    wx, wy = ex0 - ax, ey0 - ay
-    denom = rx * edges.dy - ry * edges.dx
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (wx * edges.dy - wy * edges.dx) / denom
-        s = (wx * ry - wy * rx) / denom
-    cross = (t >= 0) & (t <= 1) & (s >= 0) & (s <= 1)
-    return np.asarray(np.where(cross, 0.0, d))
+    out = np.empty((a.shape[0], edges.size))
+    _kernels().segment_edge_distances(edges.ax, edges.ay, edges.dx, edges.dy, a, b, out)
+    return out
 
 
 def last_segment_through(

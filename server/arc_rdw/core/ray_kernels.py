@@ -1,0 +1,202 @@
+"""Compiled brute-force kernels behind :mod:`arc_rdw.core.geometry`.
+
+Why compiled: for the paper's layouts (tens of edges) a frame's six alignment
+rays are a few hundred floating-point operations, while the numpy code that
+broadcast them over every edge paid about twenty array calls of fixed cost
+(~25 us at batch 1, a headset's case). These kernels are loops over the batch,
+one row (user or segment) at a time, with the same floating-point operations
+in the same order as that numpy code, so that every distance is bit for bit
+what it was: each multiplication, subtraction and division is rounded as
+before, ``1 / denom`` is a division and ``t_num * inv`` a product (never a
+fused multiply-add: numba contracts none without fastmath), and numba's
+``math.sin``, ``math.cos`` and ``math.hypot`` equal numpy's on this machine's
+builds (``tests/unit/test_ray_kernels.py`` pins the kernels against the numpy
+formulas they replaced). A minimum over edges does not depend on the order it
+is taken in except for the sign of a zero, which every kernel normalises to
++0.0 as the numpy code did.
+
+Importing this module imports numba and defines the kernels; each compiles
+(or loads from numba's disk cache) on its first call. :mod:`geometry` imports
+it on first use, so that importing the core alone does not import numba.
+Layouts with a spatial index (:mod:`arc_rdw.core.edge_grid`) cast their rays
+through the grid's own compiled walk, which tests each candidate edge by the
+same rule as :func:`_line_hit`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, _compiled
+
+__all__ = ["alignment_rays", "first_hits", "segment_edge_distances"]
+
+
+@_compiled
+def _line_hit(
+    wx: float, wy: float, ex: float, ey: float, vx: float, vy: float
+) -> tuple[float, float]:
+    """The one ray-edge rule: the ray parameter ``t`` and the edge parameter
+    ``s`` where the ray along ``(vx, vy)`` meets the line of the edge
+    ``(ex, ey)`` that starts ``(wx, wy)`` from the ray's origin. A parallel
+    edge gives ``1 / 0 = inf`` (numpy's error model), so ``s`` is infinite or
+    NaN and the edge is no hit; the opposite ray has exactly ``-t`` and the
+    same ``s`` (negation is exact), which the lateral rays share."""
+    denom = vx * ey - vy * ex
+    s = wx * vy - wy * vx
+    inv = 1.0 / denom
+    t = (wx * ey - wy * ex) * inv
+    return t, s * inv
+
+
+@_compiled
+def _on_edge(s: float) -> bool:
+    """Whether the edge parameter lies on the edge, with the vertex slack
+    (a ray through a shared vertex hits one of its two edges)."""
+    slack = VERTEX_SLACK  # a global: numba takes it as a constant
+    return s >= -slack and s <= 1.0 + slack
+
+
+@_compiled
+def first_hits(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    origins: FloatArray,
+    directions: FloatArray,
+    out: FloatArray,
+) -> None:
+    """``out[r, k]``: distance from ``origins[r]`` ``(n, 2)`` along
+    ``directions[r, k]`` ``(n, K, 2)`` to the first of the edges ``(E,)`` it
+    hits; ``inf`` for none, +0.0 for a zero distance."""
+    for r in range(origins.shape[0]):
+        px, py = origins[r, 0], origins[r, 1]
+        for k in range(directions.shape[1]):
+            vx, vy = directions[r, k, 0], directions[r, k, 1]
+            best = np.inf
+            for e in range(ax.shape[0]):
+                t, s = _line_hit(ax[e] - px, ay[e] - py, dx[e], dy[e], vx, vy)
+                if t >= 0.0 and _on_edge(s) and t < best:
+                    best = t
+            out[r, k] = best + 0.0
+
+
+@_compiled
+def _three_rays(
+    edges: FloatArray,
+    lo: int,
+    hi: int,
+    px: float,
+    py: float,
+    heading: float,
+    cap: float,
+    out: FloatArray,
+) -> None:
+    """``out[0:3]``: the forward, left and right rays from ``(px, py)`` at
+    ``heading`` against the edges ``lo:hi`` of ``edges`` (rows ax, ay, dx,
+    dy), capped; the right ray is the left one's line backwards."""
+    c = math.cos(heading)
+    s = math.sin(heading)
+    fwd = np.inf
+    left = np.inf
+    right = np.inf
+    for e in range(lo, hi):
+        wx = edges[0, e] - px
+        wy = edges[1, e] - py
+        t, u = _line_hit(wx, wy, edges[2, e], edges[3, e], c, s)
+        if t >= 0.0 and _on_edge(u) and t < fwd:
+            fwd = t
+        t, u = _line_hit(wx, wy, edges[2, e], edges[3, e], -s, c)
+        if _on_edge(u):
+            if t >= 0.0 and t < left:
+                left = t
+            back = -t
+            if back >= 0.0 and back < right:
+                right = back
+    out[0] = (fwd if fwd < cap else cap) + 0.0
+    out[1] = (left if left < cap else cap) + 0.0
+    out[2] = (right if right < cap else cap) + 0.0
+
+
+@_compiled
+def alignment_rays(
+    edges: FloatArray,
+    first: int,
+    pos1: FloatArray,
+    heading1: FloatArray,
+    pos2: FloatArray,
+    heading2: FloatArray,
+    cap: float,
+    out: FloatArray,
+) -> None:
+    """``out[0, r]`` and ``out[1, r]`` ``(3,)``: the capped forward, left and
+    right rays of user ``r`` in the first environment (edges ``:first`` of
+    ``edges``, ``(4, E)``) from ``pos1[r]`` at ``heading1[r]``, and in the
+    second (edges ``first:``) from ``pos2[r]`` at ``heading2[r]``."""
+    size = edges.shape[1]
+    for r in range(heading1.shape[0]):
+        _three_rays(edges, 0, first, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
+        _three_rays(edges, first, size, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
+
+
+@_compiled
+def _point_segment(px: float, py: float, sx: float, sy: float, tx: float, ty: float) -> float:
+    """Distance from ``(px, py)`` to the segment ``(sx, sy) -> (tx, ty)``: the
+    projection's parameter clamped to [0, 1] (NaN stays NaN, as in
+    ``np.clip``), 0 for a segment of zero length."""
+    vx = tx - sx
+    vy = ty - sy
+    ll = vx * vx + vy * vy
+    t = ((px - sx) * vx + (py - sy) * vy) / ll if ll > 0 else 0.0
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    return math.hypot(px - (sx + t * vx), py - (sy + t * vy))
+
+
+@_compiled
+def _minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two floats: NaN if either is."""
+    if a != a or b != b:
+        return a + b
+    return b if b < a else a
+
+
+@_compiled
+def segment_edge_distances(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    a: FloatArray,
+    b: FloatArray,
+    out: FloatArray,
+) -> None:
+    """``out[i, e]``: distance between the segment ``a[i] -> b[i]`` ``(n, 2)``
+    and the edge ``e`` (starts ``(ax, ay)``, vectors ``(dx, dy)``): the least
+    of the four endpoint-to-segment distances, in their order, or 0 where the
+    two cross properly (parameters by division, both in [0, 1])."""
+    for i in range(a.shape[0]):
+        sx, sy = a[i, 0], a[i, 1]
+        tx, ty = b[i, 0], b[i, 1]
+        rx = tx - sx
+        ry = ty - sy
+        for e in range(ax.shape[0]):
+            x0, y0 = ax[e], ay[e]
+            x1 = x0 + dx[e]
+            y1 = y0 + dy[e]
+            d = _point_segment(sx, sy, x0, y0, x1, y1)
+            d = _minimum(d, _point_segment(tx, ty, x0, y0, x1, y1))
+            d = _minimum(d, _point_segment(x0, y0, sx, sy, tx, ty))
+            d = _minimum(d, _point_segment(x1, y1, sx, sy, tx, ty))
+            wx = x0 - sx
+            wy = y0 - sy
+            denom = rx * dy[e] - ry * dx[e]
+            t = (wx * dy[e] - wy * dx[e]) / denom
+            s = (wx * ry - wy * rx) / denom
+            cross = t >= 0 and t <= 1 and s >= 0 and s <= 1
+            out[i, e] = 0.0 if cross else d
