@@ -9,7 +9,8 @@ are compared on the paper's environments and on small rooms whose rays run
 along edges, on random inputs with the degenerate cases the engine meets:
 users on edges and at vertices (hits at exactly zero, which must be +0.0),
 rays along and across edges, a zero direction, segments of zero length,
-segments that are edges, and segments that cross edges.
+segments that are edges, segments that cross edges, and points with -0.0
+coordinates (the nearest edge's closest point keeps the sign numpy gave it).
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from arc_rdw.core.geometry import (
     AlignmentRays,
     EdgeSet,
     FloatArray,
+    edge_proximity,
     headings_to_vectors,
+    nearest_edge,
     ray_distances,
     segment_edge_distances,
 )
@@ -283,6 +286,14 @@ def test_segment_edge_distances_equal_the_numpy_formula(name: str) -> None:
     b = np.concatenate(
         [b, np.stack([edges.bx[k], edges.by[k]], 1), np.stack([edges.ax[k], edges.ay[k]], 1)]
     )
+    # Beside edges: parallel at a small offset (four near-equal distances) and
+    # a hair away (squares that underflow).
+    ends = np.stack([edges.bx[k], edges.by[k]], 1)
+    starts = np.stack([edges.ax[k], edges.ay[k]], 1)
+    normal = edges.left_normal[k]
+    for offset in (1e-3, 1e-160, 1e-300):
+        a = np.concatenate([a, starts + offset * normal])
+        b = np.concatenate([b, ends + offset * normal])
     got = segment_edge_distances(edges, a, b)
     want = numpy_segment_edge_distances(edges, a, b)
     assert same_bits(got, want)
@@ -292,3 +303,47 @@ def test_segment_edge_distances_equal_the_numpy_formula(name: str) -> None:
     assert same_bits(
         segment_edge_distances(edges, starts, b), numpy_segment_edge_distances(edges, starts, b)
     )
+
+
+def numpy_nearest_edge(edges: EdgeSet, points: FloatArray) -> tuple[FloatArray, ...]:
+    """The numpy nearest edge over every edge, as it was: index, distance,
+    closest point, normal and outward vector."""
+    px, py = points[:, 0, None], points[:, 1, None]
+    wx, wy = px - edges.ax, py - edges.ay
+    proj = np.clip((wx * edges.dx + wy * edges.dy) / edges.length_sq, 0.0, 1.0)
+    rx, ry = wx - proj * edges.dx, wy - proj * edges.dy
+    idx = np.argmin(rx * rx + ry * ry, axis=1)
+    wx = points[:, 0] - edges.ax[idx]
+    wy = points[:, 1] - edges.ay[idx]
+    dx, dy = edges.dx[idx], edges.dy[idx]
+    proj = np.clip((wx * dx + wy * dy) / edges.length_sq[idx], 0.0, 1.0)
+    rx = wx - proj * dx
+    ry = wy - proj * dy
+    dist = np.sqrt(rx * rx + ry * ry)
+    closest = points - np.stack([rx, ry], axis=1)
+    normal = edges.left_normal[idx]
+    side = wx * normal[:, 0] + wy * normal[:, 1]
+    normal = np.where((side < 0.0)[:, None], -normal, normal)
+    offset = points - closest
+    with np.errstate(divide="ignore", invalid="ignore"):
+        outward = np.where((dist > 0.0)[:, None], offset / dist[:, None], normal)
+    return idx, dist, closest, normal, outward
+
+
+@pytest.mark.parametrize("name", list(EDGE_SETS))
+def test_nearest_edge_equals_the_numpy_formula(name: str) -> None:
+    rng = np.random.default_rng(5)
+    edges = EDGE_SETS[name]
+    points = points_on(edges, 100, rng)
+    points[::9] *= -1.0  # some coordinates -0.0
+    points[::11, 0] = -0.0
+    got = nearest_edge(edges, points)
+    want = numpy_nearest_edge(edges, points)
+    assert np.array_equal(got.index, want[0])
+    for field, value in zip(("distance", "point", "normal", "outward"), want[1:], strict=True):
+        assert same_bits(getattr(got, field), value), field
+    assert (want[1] == 0.0).any()
+    # The nearest distance alone, at a headset's batch of one and for all.
+    assert same_bits(edge_proximity(edges, points).nearest, want[1])
+    assert same_bits(edge_proximity(edges, points[3:4]).nearest, want[1][3:4])
+    assert same_bits(edge_proximity(edges, points).distance.min(axis=1), want[1])

@@ -334,7 +334,7 @@ def _nearest_search() -> Callable[..., None]:
                             src, lo, hi = edges, starts[c], starts[c + 1]
                         for q in range(lo, hi):
                             e = src[q]
-                            # The operations of geometry._squared_distances, in its order.
+                            # The operations of ray_kernels._closest_offset, in its order.
                             wx = x - ax[e]
                             wy = y - ay[e]
                             proj = (wx * dx[e] + wy * dy[e]) / length_sq[e]

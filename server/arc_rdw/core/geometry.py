@@ -329,55 +329,38 @@ def nearest_edge(edges: EdgeSet, points: FloatArray) -> NearestEdge:
     >>> float(ne.distance[0]), ne.normal[0].tolist()
     (0.5, [-1.0, 0.0])
     """
-    idx = _nearest_indices(edges, points)
-    # The chosen edge's terms again, one per point, by the same operations.
-    wx = points[:, 0] - edges.ax[idx]
-    wy = points[:, 1] - edges.ay[idx]
-    dx, dy = edges.dx[idx], edges.dy[idx]
-    proj = np.clip((wx * dx + wy * dy) / edges.length_sq[idx], 0.0, 1.0)
-    rx = wx - proj * dx  # point minus closest point
-    ry = wy - proj * dy
-    dist = np.sqrt(rx * rx + ry * ry)
-    closest = points - np.stack([rx, ry], axis=1)
-    normal = edges.left_normal[idx]
-    # Which side of the edge's line the point is on: the left normal's sign.
-    side = wx * normal[:, 0] + wy * normal[:, 1]
-    normal = np.where((side < 0.0)[:, None], -normal, normal)
-    offset = points - closest
-    with np.errstate(divide="ignore", invalid="ignore"):
-        outward = np.where((dist > 0.0)[:, None], offset / dist[:, None], normal)
-    return NearestEdge(distance=dist, index=idx, point=closest, normal=normal, outward=outward)
-
-
-def _squared_distances(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    length_sq: FloatArray,
-    px: FloatArray,
-    py: FloatArray,
-) -> FloatArray:
-    """The one point-to-edge rule: squared distances ``(n, E)`` from points
-    ``(n, 1)`` to edges ``(E,)``, or to edges gathered per point ``(n, C)``."""
-    wx = px - ax
-    wy = py - ay
-    proj = np.clip((wx * dx + wy * dy) / length_sq, 0.0, 1.0)
-    rx = wx - proj * dx
-    ry = wy - proj * dy
-    return np.asarray(rx * rx + ry * ry)
-
-
-def _nearest_indices(edges: EdgeSet, points: FloatArray) -> IntArray:
-    """Index ``(B,)`` of the nearest edge to each point, ties to the lower index."""
-    px = points[:, 0, None]
-    py = points[:, 1, None]
+    n = points.shape[0]
     grid = edges.grid
     if grid is None:
-        d2 = _squared_distances(edges.ax, edges.ay, edges.dx, edges.dy, edges.length_sq, px, py)
-        return np.asarray(np.argmin(d2, axis=1))
-    idx, _ = grid.nearest(points[:, 0], points[:, 1])
-    return idx
+        if edges.size == 0:
+            raise ValueError("no edges to be nearest to")
+        index = np.empty(n, dtype=np.intp)
+    else:
+        index, _ = grid.nearest(points[:, 0], points[:, 1])
+    # Every edge's squared distance where there is no grid, then the chosen
+    # edge's terms by the same operations (a compiled loop over the points).
+    distance, point, normal, outward = (
+        np.empty(n),
+        np.empty((n, 2)),
+        np.empty((n, 2)),
+        np.empty((n, 2)),
+    )
+    _kernels().nearest_edges(
+        edges.ax,
+        edges.ay,
+        edges.dx,
+        edges.dy,
+        edges.length_sq,
+        edges.left_normal,
+        points,
+        grid is None,
+        index,
+        distance,
+        point,
+        normal,
+        outward,
+    )
+    return NearestEdge(distance=distance, index=index, point=point, normal=normal, outward=outward)
 
 
 class EdgeProximity:
@@ -452,8 +435,12 @@ class EdgeProximity:
         """``(B,)`` distance to the nearest edge."""
         if self._nearest is None:
             grid = self.edges.grid
-            if grid is None or self._distance is not None:
-                self._nearest = np.asarray(self.distance.min(axis=1))
+            if self._distance is not None:
+                self._nearest = np.asarray(self._distance.min(axis=1))
+            elif grid is None:
+                # The chosen edge's distance is the root of the least square,
+                # which is the least root (sqrt is monotonic).
+                self._nearest = nearest_edge(self.edges, self.points).distance
             else:
                 # sqrt is monotonic, so the root of the least square is the least root.
                 p = self.points

@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, _compiled
+from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, IntArray, _compiled
 
-__all__ = ["alignment_rays", "first_hits", "segment_edge_distances"]
+__all__ = ["alignment_rays", "first_hits", "nearest_edges", "segment_edge_distances"]
 
 
 @_compiled
@@ -143,10 +143,12 @@ def alignment_rays(
 
 
 @_compiled
-def _point_segment(px: float, py: float, sx: float, sy: float, tx: float, ty: float) -> float:
-    """Distance from ``(px, py)`` to the segment ``(sx, sy) -> (tx, ty)``: the
-    projection's parameter clamped to [0, 1] (NaN stays NaN, as in
-    ``np.clip``), 0 for a segment of zero length."""
+def _point_segment(
+    px: float, py: float, sx: float, sy: float, tx: float, ty: float
+) -> tuple[float, float]:
+    """The offset from ``(px, py)`` to its closest point on the segment
+    ``(sx, sy) -> (tx, ty)``: the projection's parameter clamped to [0, 1]
+    (NaN stays NaN, as in ``np.clip``), 0 for a segment of zero length."""
     vx = tx - sx
     vy = ty - sy
     ll = vx * vx + vy * vy
@@ -155,15 +157,20 @@ def _point_segment(px: float, py: float, sx: float, sy: float, tx: float, ty: fl
         t = 0.0
     elif t > 1.0:
         t = 1.0
-    return math.hypot(px - (sx + t * vx), py - (sy + t * vy))
+    return px - (sx + t * vx), py - (sy + t * vy)
 
 
 @_compiled
-def _minimum(a: float, b: float) -> float:
-    """``np.minimum`` of two floats: NaN if either is."""
-    if a != a or b != b:
-        return a + b
-    return b if b < a else a
+def _nearer(d: float, x: float, y: float, threshold: float) -> float:
+    """``np.minimum(d, hypot(x, y))`` (NaN if either is), skipping the
+    hypot, which costs as much as the rest of a pair, where ``x * x + y * y``
+    exceeds ``threshold``: see :func:`segment_edge_distances`."""
+    if x * x + y * y > threshold:
+        return d
+    h = math.hypot(x, y)
+    if d != d or h != h:
+        return d + h
+    return h if h < d else d
 
 
 @_compiled
@@ -177,9 +184,18 @@ def segment_edge_distances(
     out: FloatArray,
 ) -> None:
     """``out[i, e]``: distance between the segment ``a[i] -> b[i]`` ``(n, 2)``
-    and the edge ``e`` (starts ``(ax, ay)``, vectors ``(dx, dy)``): the least
-    of the four endpoint-to-segment distances, in their order, or 0 where the
-    two cross properly (parameters by division, both in [0, 1])."""
+    and the edge ``e`` (starts ``(ax, ay)``, vectors ``(dx, dy)``): 0 where
+    the two cross properly (parameters by division, both in [0, 1]), else the
+    least ``hypot`` of the four endpoint-to-segment offsets.
+
+    Only offsets whose squared length is within a millionth of the least one
+    go through ``hypot``: a squared length (two rounded products and a sum)
+    is within a few ulps of the exact one, and ``hypot`` within one ulp of
+    the exact length, so an offset more than a millionth longer by its
+    square has a strictly larger ``hypot`` and cannot be the minimum. Below
+    1e-290 squares may underflow, and a NaN compares false; then every
+    offset is taken.
+    """
     for i in range(a.shape[0]):
         sx, sy = a[i, 0], a[i, 1]
         tx, ty = b[i, 0], b[i, 1]
@@ -187,16 +203,99 @@ def segment_edge_distances(
         ry = ty - sy
         for e in range(ax.shape[0]):
             x0, y0 = ax[e], ay[e]
-            x1 = x0 + dx[e]
-            y1 = y0 + dy[e]
-            d = _point_segment(sx, sy, x0, y0, x1, y1)
-            d = _minimum(d, _point_segment(tx, ty, x0, y0, x1, y1))
-            d = _minimum(d, _point_segment(x0, y0, sx, sy, tx, ty))
-            d = _minimum(d, _point_segment(x1, y1, sx, sy, tx, ty))
             wx = x0 - sx
             wy = y0 - sy
             denom = rx * dy[e] - ry * dx[e]
             t = (wx * dy[e] - wy * dx[e]) / denom
             s = (wx * ry - wy * rx) / denom
-            cross = t >= 0 and t <= 1 and s >= 0 and s <= 1
-            out[i, e] = 0.0 if cross else d
+            if t >= 0 and t <= 1 and s >= 0 and s <= 1:
+                out[i, e] = 0.0
+                continue
+            x1 = x0 + dx[e]
+            y1 = y0 + dy[e]
+            ux0, uy0 = _point_segment(sx, sy, x0, y0, x1, y1)
+            ux1, uy1 = _point_segment(tx, ty, x0, y0, x1, y1)
+            ux2, uy2 = _point_segment(x0, y0, sx, sy, tx, ty)
+            ux3, uy3 = _point_segment(x1, y1, sx, sy, tx, ty)
+            least = min(
+                ux0 * ux0 + uy0 * uy0,
+                ux1 * ux1 + uy1 * uy1,
+                ux2 * ux2 + uy2 * uy2,
+                ux3 * ux3 + uy3 * uy3,
+            )
+            threshold = least * (1.0 + 1e-6) if least >= 1e-290 else np.inf
+            d = _nearer(np.inf, ux0, uy0, threshold)
+            d = _nearer(d, ux1, uy1, threshold)
+            d = _nearer(d, ux2, uy2, threshold)
+            out[i, e] = _nearer(d, ux3, uy3, threshold)
+
+
+@_compiled
+def _closest_offset(
+    wx: float, wy: float, dx: float, dy: float, length_sq: float
+) -> tuple[float, float]:
+    """The one point-to-edge rule: the offset from an edge's closest point to
+    a point ``(wx, wy)`` from the edge's start, for the edge vector ``(dx,
+    dy)`` of squared length ``length_sq`` (the projection clamped to [0, 1]
+    as ``np.clip`` does: -0.0 and NaN stay)."""
+    proj = (wx * dx + wy * dy) / length_sq
+    if proj < 0.0:
+        proj = 0.0
+    elif proj > 1.0:
+        proj = 1.0
+    return wx - proj * dx, wy - proj * dy
+
+
+@_compiled
+def nearest_edges(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    length_sq: FloatArray,
+    left_normal: FloatArray,
+    points: FloatArray,
+    search: bool,
+    index: IntArray,
+    distance: FloatArray,
+    point: FloatArray,
+    normal: FloatArray,
+    outward: FloatArray,
+) -> None:
+    """The nearest edge of each point ``(n, 2)``: with ``search``, its index
+    (the least squared distance over every edge, ties and NaN to the first,
+    as ``np.argmin``) into ``index``, else the one given there; then its
+    distance, closest point, normal on the point's side and the unit vector
+    from the closest point (the normal for a point on the edge)."""
+    for r in range(points.shape[0]):
+        px, py = points[r, 0], points[r, 1]
+        if search:
+            best = np.inf
+            found = 0
+            for e in range(ax.shape[0]):
+                rx, ry = _closest_offset(px - ax[e], py - ay[e], dx[e], dy[e], length_sq[e])
+                d2 = rx * rx + ry * ry
+                if d2 != d2:
+                    found = e
+                    break
+                if d2 < best:
+                    best = d2
+                    found = e
+            index[r] = found
+        e = index[r]
+        wx = px - ax[e]
+        wy = py - ay[e]
+        rx, ry = _closest_offset(wx, wy, dx[e], dy[e], length_sq[e])
+        dist = math.sqrt(rx * rx + ry * ry)
+        cx = px - rx
+        cy = py - ry
+        nx, ny = left_normal[e, 0], left_normal[e, 1]
+        if wx * nx + wy * ny < 0.0:
+            nx, ny = -nx, -ny
+        distance[r] = dist
+        point[r, 0], point[r, 1] = cx, cy
+        normal[r, 0], normal[r, 1] = nx, ny
+        if dist > 0.0:
+            outward[r, 0], outward[r, 1] = (px - cx) / dist, (py - cy) / dist
+        else:
+            outward[r, 0], outward[r, 1] = nx, ny
