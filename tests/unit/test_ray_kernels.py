@@ -26,9 +26,11 @@ from arc_rdw.core.geometry import (
     FloatArray,
     edge_proximity,
     headings_to_vectors,
+    in_free_space,
     nearest_edge,
     ray_distances,
     segment_edge_distances,
+    segments_cross,
 )
 from arc_rdw.core.layouts import builtin_layout
 
@@ -347,3 +349,49 @@ def test_nearest_edge_equals_the_numpy_formula(name: str) -> None:
     assert same_bits(edge_proximity(edges, points).nearest, want[1])
     assert same_bits(edge_proximity(edges, points[3:4]).nearest, want[1][3:4])
     assert same_bits(edge_proximity(edges, points).distance.min(axis=1), want[1])
+
+
+def numpy_in_free_space(edges: EdgeSet, points: FloatArray) -> FloatArray:
+    """The numpy crossing parity, as it was."""
+    px, py = points[:, 0, None], points[:, 1, None]
+    straddles = (edges.ay > py) != (edges.by > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = edges.ax + (py - edges.ay) * edges.dx / edges.dy
+    crossings = np.count_nonzero(straddles & (px < x_cross), axis=1)
+    return np.asarray(crossings % 2 == 1)
+
+
+def numpy_segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> FloatArray:
+    """The numpy segment crossing test, as it was."""
+    rx = (ends[:, 0] - starts[:, 0])[:, None]
+    ry = (ends[:, 1] - starts[:, 1])[:, None]
+    wx = edges.ax - starts[:, 0, None]
+    wy = edges.ay - starts[:, 1, None]
+    denom = rx * edges.dy - ry * edges.dx
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = (wx * edges.dy - wy * edges.dx) / denom
+        s = (wx * ry - wy * rx) / denom
+    hit = (t >= 0.0) & (t <= 1.0) & (s >= -_SLACK) & (s <= 1.0 + _SLACK)
+    return np.asarray(hit.any(axis=1))
+
+
+@pytest.mark.parametrize("name", list(EDGE_SETS))
+def test_free_space_and_crossings_equal_the_numpy_formulas(name: str) -> None:
+    rng = np.random.default_rng(6)
+    edges = EDGE_SETS[name]
+    points = points_on(edges, 150, rng)  # on edges and at every vertex's height too
+    got = in_free_space(edges, points)
+    assert np.array_equal(got, numpy_in_free_space(edges, points))
+    assert got.any()
+    assert not got.all()
+    ends = points + rng.uniform(-2, 2, points.shape)
+    ends[::6] = points[::6]  # segments of zero length
+    k = rng.integers(0, edges.size, 30)
+    # Along edges (parallel), and ending exactly on a vertex.
+    vertices = np.stack([edges.ax[k], edges.ay[k]], 1)
+    starts = np.concatenate([points, vertices, ends[:30]])
+    ends = np.concatenate([ends, np.stack([edges.bx[k], edges.by[k]], 1), vertices])
+    got = segments_cross(edges, starts, ends)
+    assert np.array_equal(got, numpy_segments_cross(edges, starts, ends))
+    assert got.any()
+    assert not got.all()

@@ -17,8 +17,9 @@ ring until the nearest edge so far lies within the rings searched. Queries
 from outside the grid test every edge.
 
 Both walks are loops over one query at a time, which numpy cannot vectorise,
-so they are compiled with numba (imported, and compiled or loaded from its
-cache, on first use: layouts below :data:`MIN_EDGES` never pay for it).
+so they are compiled with numba (compiled or loaded from its cache on first
+use: layouts below :data:`MIN_EDGES` never build the grid, and go through the
+brute-force kernels of :mod:`arc_rdw.core.ray_kernels` instead).
 
 Why a uniform grid rather than a BVH: layouts are floor plans of roughly even
 edge density, where cells of a few edges each make both walks short and the
@@ -44,14 +45,15 @@ IntArray = NDArray[np.intp]
 __all__ = ["EDGES_PER_CELL", "MAX_SIDE", "MIN_EDGES", "VERTEX_SLACK", "EdgeGrid"]
 
 #: Edge sets smaller than this are searched whole: the index is built, and
-#: numba imported, only for larger ones.
+#: its walks compiled, only for larger ones.
 MIN_EDGES = 128
 #: Target mean number of edges per cell.
 EDGES_PER_CELL = 2.0
 #: The most cells along one side of the grid.
 MAX_SIDE = 512
-#: Relative slack on the edge parameter (see ``arc_rdw.core.geometry``, which
-#: uses this one).
+#: Relative slack on the edge parameter, so that a ray or segment through a
+#: vertex hits one of the two edges that share it instead of slipping between
+#: them (the grid's walk and ``arc_rdw.core.ray_kernels`` use this one).
 VERTEX_SLACK = 1e-12
 #: The distance a ring of cells answers for, in cells: a little under one, so
 #: that rounding in the cell of a point near a cell's side is harmless.
@@ -197,10 +199,10 @@ def _compiled(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 @functools.cache
 def _traversal() -> Callable[..., None]:
-    """The compiled ray traversal, built on first use (importing numba costs
-    about half a second, which layouts small enough to go without the grid
-    never pay). One function with no free variables, so that numba's disk
-    cache finds it again in the next process."""
+    """The compiled ray traversal, built on first use (compiling it, or
+    loading it from numba's cache, costs time that layouts small enough to go
+    without the grid never pay). One function with no free variables, so that
+    numba's disk cache finds it again in the next process."""
 
     @_compiled
     def cast(

@@ -20,7 +20,7 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_rdw.core.edge_grid import MIN_EDGES, VERTEX_SLACK, EdgeGrid
+from arc_rdw.core.edge_grid import MIN_EDGES, EdgeGrid
 
 __all__ = [
     "AlignmentRays",
@@ -42,9 +42,6 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
 
-#: Relative slack on the edge parameter so a ray or segment through a vertex
-#: hits one of the two edges that share it instead of slipping between them.
-_VERTEX_SLACK = VERTEX_SLACK
 _TWO_PI = 2.0 * np.pi
 _PI_ARRAY = np.array(np.pi)
 _TWO_PI_ARRAY = np.array(_TWO_PI)
@@ -508,13 +505,9 @@ def in_free_space(edges: EdgeSet, points: FloatArray) -> BoolArray:
     >>> in_free_space(square, np.array([[0.0, 0.0], [2.0, 0.0]])).tolist()
     [True, False]
     """
-    px = points[:, 0, None]
-    py = points[:, 1, None]
-    straddles = (edges.ay > py) != (edges.by > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_cross = edges.ax + (py - edges.ay) * edges.dx / edges.dy
-    crossings = np.count_nonzero(straddles & (px < x_cross), axis=1)
-    return np.asarray(crossings % 2 == 1)
+    out = np.empty(points.shape[0], dtype=np.bool_)
+    _kernels().in_free_space(edges.ax, edges.ay, edges.by, edges.dx, edges.dy, points, out)
+    return out
 
 
 def segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> BoolArray:
@@ -534,16 +527,9 @@ def segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> Bool
     >>> segments_cross(square, np.zeros((2, 2)), np.array([[0.5, 0.0], [1.5, 0.0]])).tolist()
     [False, True]
     """
-    rx = (ends[:, 0] - starts[:, 0])[:, None]
-    ry = (ends[:, 1] - starts[:, 1])[:, None]
-    wx = edges.ax - starts[:, 0, None]
-    wy = edges.ay - starts[:, 1, None]
-    denom = rx * edges.dy - ry * edges.dx
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t = (wx * edges.dy - wy * edges.dx) / denom
-        s = (wx * ry - wy * rx) / denom
-    hit = (t >= 0.0) & (t <= 1.0) & (s >= -_VERTEX_SLACK) & (s <= 1.0 + _VERTEX_SLACK)
-    return np.asarray(hit.any(axis=1))
+    out = np.empty(starts.shape[0], dtype=np.bool_)
+    _kernels().segments_cross(edges.ax, edges.ay, edges.dx, edges.dy, starts, ends, out)
+    return out
 
 
 def segment_edge_distances(edges: EdgeSet, a: FloatArray, b: FloatArray) -> FloatArray:

@@ -28,10 +28,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, IntArray, _compiled
 
-__all__ = ["alignment_rays", "first_hits", "nearest_edges", "segment_edge_distances"]
+BoolArray = NDArray[np.bool_]
+
+__all__ = [
+    "alignment_rays",
+    "first_hits",
+    "in_free_space",
+    "nearest_edges",
+    "segment_edge_distances",
+    "segments_cross",
+]
 
 
 @_compiled
@@ -299,3 +309,56 @@ def nearest_edges(
             outward[r, 0], outward[r, 1] = (px - cx) / dist, (py - cy) / dist
         else:
             outward[r, 0], outward[r, 1] = nx, ny
+
+
+@_compiled
+def in_free_space(
+    ax: FloatArray,
+    ay: FloatArray,
+    by: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    points: FloatArray,
+    out: BoolArray,
+) -> None:
+    """``out[r]``: whether the ray to +x from ``points[r]`` crosses an odd
+    number of the edges (each straddling the point's height, crossed at
+    ``ax + (py - ay) * dx / dy``)."""
+    for r in range(points.shape[0]):
+        px, py = points[r, 0], points[r, 1]
+        crossings = 0
+        for e in range(ax.shape[0]):
+            if (ay[e] > py) != (by[e] > py) and px < ax[e] + (py - ay[e]) * dx[e] / dy[e]:
+                crossings += 1
+        out[r] = crossings % 2 == 1
+
+
+@_compiled
+def segments_cross(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    starts: FloatArray,
+    ends: FloatArray,
+    out: BoolArray,
+) -> None:
+    """``out[i]``: whether the segment ``starts[i] -> ends[i]`` meets an edge
+    (its parameter in [0, 1], the edge's with the vertex slack; parameters by
+    division, parallel edges never)."""
+    slack = VERTEX_SLACK
+    for i in range(starts.shape[0]):
+        sx, sy = starts[i, 0], starts[i, 1]
+        rx = ends[i, 0] - sx
+        ry = ends[i, 1] - sy
+        hit = False
+        for e in range(ax.shape[0]):
+            wx = ax[e] - sx
+            wy = ay[e] - sy
+            denom = rx * dy[e] - ry * dx[e]
+            t = (wx * dy[e] - wy * dx[e]) / denom
+            s = (wx * ry - wy * rx) / denom
+            if t >= 0.0 and t <= 1.0 and s >= -slack and s <= 1.0 + slack:
+                hit = True
+                break
+        out[i] = hit
