@@ -12,13 +12,15 @@ hits nothing returns ``inf``.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from types import ModuleType
 
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_rdw.core.edge_grid import MIN_EDGES, VERTEX_SLACK, EdgeGrid
+from arc_rdw.core.edge_grid import MIN_EDGES, EdgeGrid
 
 __all__ = [
     "AlignmentRays",
@@ -40,9 +42,6 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
 
-#: Relative slack on the edge parameter so a ray or segment through a vertex
-#: hits one of the two edges that share it instead of slipping between them.
-_VERTEX_SLACK = VERTEX_SLACK
 _TWO_PI = 2.0 * np.pi
 _PI_ARRAY = np.array(np.pi)
 _TWO_PI_ARRAY = np.array(_TWO_PI)
@@ -216,9 +215,11 @@ def ray_distances(edges: EdgeSet, origins: FloatArray, directions: FloatArray) -
     Returns
     -------
     (B, K) array
-        Distances; ``inf`` where a ray hits nothing. Edges parallel to a ray
-        are ignored: in a closed ring the ray still meets the neighbouring
-        edge at the shared vertex.
+        Distances; ``inf`` where a ray hits nothing, and a zero distance is
+        +0.0. Edges parallel to a ray are ignored: in a closed ring the ray
+        still meets the neighbouring edge at the shared vertex. Through the
+        grid where the set has one (a compiled walk through its cells), else
+        testing every edge (a compiled loop): the same rule either way.
 
     Examples
     --------
@@ -226,91 +227,21 @@ def ray_distances(edges: EdgeSet, origins: FloatArray, directions: FloatArray) -
     >>> ray_distances(square, np.zeros((1, 2)), np.array([[[1.0, 0.0], [0.0, -1.0]]]))
     array([[1., 1.]])
     """
-    ux = directions[:, :, 0, None]
-    uy = directions[:, :, 1, None]
-    if edges.size == 0:
-        return np.full(directions.shape[:2], np.inf)
-    return _cast(edges, origins[:, 0], origins[:, 1], ux, uy, back=False)
-
-
-def _cast(
-    edges: EdgeSet,
-    ox: FloatArray,
-    oy: FloatArray,
-    ux: FloatArray,
-    uy: FloatArray,
-    *,
-    back: bool,
-) -> FloatArray:
-    """First hits ``(n, K)`` (``(n, K + 1)`` with ``back``) of rays from ``(ox, oy)``
-    ``(n,)`` along ``(ux, uy)`` ``(n, K, 1)``: through the grid where there is
-    one (a compiled walk through its cells), else testing every edge."""
     grid = edges.grid
-    if grid is None:
-        return _ray_kernel(
-            edges.ax,
-            edges.ay,
-            edges.dx,
-            edges.dy,
-            ox[:, None, None],
-            oy[:, None, None],
-            ux,
-            uy,
-            back,
-        )
-    # The grid's traversal, one ray at a time (compiled), by the same operations.
-    vx, vy = ux[:, :, 0], uy[:, :, 0]
-    if back:  # the opposite ray: the same line with the direction negated, exactly
-        vx = np.concatenate([vx, -vx[:, -1:]], axis=1)
-        vy = np.concatenate([vy, -vy[:, -1:]], axis=1)
-    return grid.cast(ox, oy, vx, vy)
-
-
-def _ray_kernel(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    ox: FloatArray,
-    oy: FloatArray,
-    ux: FloatArray,
-    uy: FloatArray,
-    back: bool,
-) -> FloatArray:
-    """The one ray-edge rule: nearest hits ``(n, K)`` over the last axis of the
-    edges (``(E,)``, or ``(n, 1, C)`` gathered per row) from origins
-    ``(n, 1, 1)`` along ``(n, K, 1)``; with ``back``, one more ray opposite
-    the last (it lies on the same line, so its parameter is the negation).
-    ``inf`` where a ray hits nothing; a zero distance is +0.0."""
-    wx = ax - ox  # (n, 1, E)
-    wy = ay - oy
-    # In-place arithmetic on the (n, K, E) temporaries: at simulation batch
-    # sizes allocation, not arithmetic, dominates this function.
-    denom = ux * dy
-    denom -= uy * dx  # (n, K, E)
-    s = wx * uy
-    s -= wy * ux
-    # Overflow too: a ray within 1e-308 of parallel gives 1/denom = inf, which
-    # correctly rules that edge out.
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        np.reciprocal(denom, out=denom)
-        t_num = wx * dy
-        t_num -= wy * dx
-        t = np.empty((denom.shape[0], denom.shape[1] + back, denom.shape[2]))
-        np.multiply(t_num, denom, out=t[:, : denom.shape[1]])
-        s *= denom
-        if back:
-            np.negative(t[:, -2], out=t[:, -1])
-    on_edge = s >= -_VERTEX_SLACK
-    on_edge &= s <= 1.0 + _VERTEX_SLACK
-    hit = t >= 0.0
-    hit[:, : on_edge.shape[1]] &= on_edge
-    if back:
-        hit[:, -1] &= on_edge[:, -1]
-    np.copyto(t, np.inf, where=~hit)
-    out = np.asarray(t.min(axis=-1), dtype=np.float64)
-    out += 0.0  # -0.0 (an origin on an edge's line) is +0.0, whichever edge came first
+    if grid is not None:
+        return grid.cast(origins[:, 0], origins[:, 1], directions[:, :, 0], directions[:, :, 1])
+    out = np.empty(directions.shape[:2])
+    _kernels().first_hits(edges.ax, edges.ay, edges.dx, edges.dy, origins, directions, out)
     return out
+
+
+@functools.cache
+def _kernels() -> ModuleType:
+    """:mod:`arc_rdw.core.ray_kernels`, imported on first use: importing it
+    imports numba (about half a second), which importing the core does not."""
+    from arc_rdw.core import ray_kernels
+
+    return ray_kernels
 
 
 class AlignmentRays:
@@ -320,14 +251,11 @@ class AlignmentRays:
     environments at once (the physical one from the physical pose, the
     virtual one from the virtual pose): the distances of
     :func:`ray_distances` with those three directions in each, by the same
-    arithmetic, for about half the work (a zero distance is always +0.0
-    here). The right ray lies on the left ray's line, so one line
-    intersection serves both (the right ray's parameter is the left one's
-    negation, exactly); the two edge sets are stacked so that every array
-    operation covers both environments. Arrays are edge-major, ``(E, B)``:
-    the edge constants broadcast down the rows, and the nearest hit of each
-    ray is a reduction across rows, which runs over contiguous users rather
-    than along many short rows.
+    arithmetic (a zero distance is +0.0), capped. For layouts without a
+    spatial index one compiled call casts all six for every user (the right
+    ray lies on the left ray's line, so one line intersection serves both:
+    its parameter is the left one's negation, exactly); at a headset's batch
+    of one, a call's fixed cost is most of a frame, so there is only one.
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> phys, virt = AlignmentRays(square, square).cast(
@@ -337,16 +265,16 @@ class AlignmentRays:
     ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
     """
 
-    __slots__ = ("_edges", "_first", "_second", "_sizes")
+    __slots__ = ("_edges", "_first", "_kernel", "_second")
 
     def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
         self._first, self._second = first, second
-        self._sizes = np.array([first.size, second.size], dtype=np.intp)
-        # ax, ay, dx, dy of both edge sets, a column each: (4, E, 1).
+        # ax, ay, dx, dy of both edge sets, a row each: (4, E).
         fields = ("ax", "ay", "dx", "dy")
         self._edges = np.stack(
             [np.concatenate([getattr(first, f), getattr(second, f)]) for f in fields]
-        )[:, :, None]
+        )
+        self._kernel = _kernels().alignment_rays
 
     def cast(
         self,
@@ -358,67 +286,14 @@ class AlignmentRays:
     ) -> tuple[FloatArray, FloatArray]:
         """``(B, 3)`` distances forward, left and right in the first and the
         second environment, each capped at ``cap``; ``inf`` where a ray hits nothing."""
-        b = heading1.shape[0]
-        first = self._first.size
-        if first == 0 or self._second.size == 0:
+        if self._first.grid is not None or self._second.grid is not None:
+            # Large environments: each through its index, by the same rule.
             return _three_rays(self._first, pos1, heading1, cap), _three_rays(
                 self._second, pos2, heading2, cap
             )
-        # Per environment and user: origin x, y, then sin h, cos h, -sin h, so
-        # that the forward / lateral ray directions are rows 3:5 (x) and 2:4 (y).
-        q = np.empty((5, 2, b))
-        q[0:2, 0] = pos1.T
-        q[0:2, 1] = pos2.T
-        q[3, 0] = heading1
-        q[3, 1] = heading2
-        np.sin(q[3], out=q[2])
-        np.cos(q[3], out=q[3])
-        np.negative(q[2], out=q[4])
-        if self._first.grid is not None or self._second.grid is not None:
-            # Large environments: each through its index, by the same rule.
-            return self._cast_one(self._first, q[:, 0], cap), self._cast_one(
-                self._second, q[:, 1], cap
-            )
-        ax, ay, dx, dy = self._edges  # (E, 1) each
-        qe = q.repeat(self._sizes, axis=1)  # (5, E, B)
-        wx = ax - qe[0]
-        wy = ay - qe[1]
-        ux, uy = qe[3:5], qe[2:4]  # (2, E, B): forward and left
-        # The operations of ray_distances, in the same order.
-        denom = ux * dy
-        denom -= uy * dx
-        s = wx * uy
-        s -= wy * ux
-        t_num = wx * dy
-        t_num -= wy * dx
-        t = np.empty((3, *t_num.shape))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            np.reciprocal(denom, out=denom)
-            np.multiply(t_num, denom, out=t[:2])
-            s *= denom
-            np.negative(t[1], out=t[2])  # the right ray: the left line, backwards
-            on_edge = s >= -_VERTEX_SLACK
-            on_edge &= s <= 1.0 + _VERTEX_SLACK
-            hit = t >= 0.0
-            hit[:2] &= on_edge
-            hit[2] &= on_edge[1]
-        # Misses become NaN, which fmin skips; a ray that hit nothing (all
-        # NaN) gets the cap, as min(inf, cap) would.
-        t = np.where(hit, t, np.nan)
-        rays = np.empty((2, 3, b))  # environment, ray, user
-        np.fmin.reduce(t[:, :first], axis=1, out=rays[0])
-        np.fmin.reduce(t[:, first:], axis=1, out=rays[1])
-        np.fmin(rays, cap, out=rays)
-        rays += 0.0  # -0.0 (an origin on an edge's line) is +0.0, whichever edge came first
-        out = rays.transpose(0, 2, 1).copy()  # (2, B, 3)
+        out = np.empty((2, heading1.shape[0], 3))  # environment, user, ray
+        self._kernel(self._edges, self._first.size, pos1, heading1, pos2, heading2, cap, out)
         return out[0], out[1]
-
-    @staticmethod
-    def _cast_one(edges: EdgeSet, q: FloatArray, cap: float) -> FloatArray:
-        """``(B, 3)`` capped rays of one environment from its rows ``(5, B)`` of ``q``."""
-        ux = np.stack([q[3], q[4]], axis=1)[:, :, None]  # forward, left
-        uy = np.stack([q[2], q[3]], axis=1)[:, :, None]
-        return np.minimum(_cast(edges, q[0], q[1], ux, uy, back=True), cap)
 
 
 def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
@@ -451,55 +326,38 @@ def nearest_edge(edges: EdgeSet, points: FloatArray) -> NearestEdge:
     >>> float(ne.distance[0]), ne.normal[0].tolist()
     (0.5, [-1.0, 0.0])
     """
-    idx = _nearest_indices(edges, points)
-    # The chosen edge's terms again, one per point, by the same operations.
-    wx = points[:, 0] - edges.ax[idx]
-    wy = points[:, 1] - edges.ay[idx]
-    dx, dy = edges.dx[idx], edges.dy[idx]
-    proj = np.clip((wx * dx + wy * dy) / edges.length_sq[idx], 0.0, 1.0)
-    rx = wx - proj * dx  # point minus closest point
-    ry = wy - proj * dy
-    dist = np.sqrt(rx * rx + ry * ry)
-    closest = points - np.stack([rx, ry], axis=1)
-    normal = edges.left_normal[idx]
-    # Which side of the edge's line the point is on: the left normal's sign.
-    side = wx * normal[:, 0] + wy * normal[:, 1]
-    normal = np.where((side < 0.0)[:, None], -normal, normal)
-    offset = points - closest
-    with np.errstate(divide="ignore", invalid="ignore"):
-        outward = np.where((dist > 0.0)[:, None], offset / dist[:, None], normal)
-    return NearestEdge(distance=dist, index=idx, point=closest, normal=normal, outward=outward)
-
-
-def _squared_distances(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    length_sq: FloatArray,
-    px: FloatArray,
-    py: FloatArray,
-) -> FloatArray:
-    """The one point-to-edge rule: squared distances ``(n, E)`` from points
-    ``(n, 1)`` to edges ``(E,)``, or to edges gathered per point ``(n, C)``."""
-    wx = px - ax
-    wy = py - ay
-    proj = np.clip((wx * dx + wy * dy) / length_sq, 0.0, 1.0)
-    rx = wx - proj * dx
-    ry = wy - proj * dy
-    return np.asarray(rx * rx + ry * ry)
-
-
-def _nearest_indices(edges: EdgeSet, points: FloatArray) -> IntArray:
-    """Index ``(B,)`` of the nearest edge to each point, ties to the lower index."""
-    px = points[:, 0, None]
-    py = points[:, 1, None]
+    n = points.shape[0]
     grid = edges.grid
     if grid is None:
-        d2 = _squared_distances(edges.ax, edges.ay, edges.dx, edges.dy, edges.length_sq, px, py)
-        return np.asarray(np.argmin(d2, axis=1))
-    idx, _ = grid.nearest(points[:, 0], points[:, 1])
-    return idx
+        if edges.size == 0:
+            raise ValueError("no edges to be nearest to")
+        index = np.empty(n, dtype=np.intp)
+    else:
+        index, _ = grid.nearest(points[:, 0], points[:, 1])
+    # Every edge's squared distance where there is no grid, then the chosen
+    # edge's terms by the same operations (a compiled loop over the points).
+    distance, point, normal, outward = (
+        np.empty(n),
+        np.empty((n, 2)),
+        np.empty((n, 2)),
+        np.empty((n, 2)),
+    )
+    _kernels().nearest_edges(
+        edges.ax,
+        edges.ay,
+        edges.dx,
+        edges.dy,
+        edges.length_sq,
+        edges.left_normal,
+        points,
+        grid is None,
+        index,
+        distance,
+        point,
+        normal,
+        outward,
+    )
+    return NearestEdge(distance=distance, index=index, point=point, normal=normal, outward=outward)
 
 
 class EdgeProximity:
@@ -574,8 +432,12 @@ class EdgeProximity:
         """``(B,)`` distance to the nearest edge."""
         if self._nearest is None:
             grid = self.edges.grid
-            if grid is None or self._distance is not None:
-                self._nearest = np.asarray(self.distance.min(axis=1))
+            if self._distance is not None:
+                self._nearest = np.asarray(self._distance.min(axis=1))
+            elif grid is None:
+                # The chosen edge's distance is the root of the least square,
+                # which is the least root (sqrt is monotonic).
+                self._nearest = nearest_edge(self.edges, self.points).distance
             else:
                 # sqrt is monotonic, so the root of the least square is the least root.
                 p = self.points
@@ -643,13 +505,9 @@ def in_free_space(edges: EdgeSet, points: FloatArray) -> BoolArray:
     >>> in_free_space(square, np.array([[0.0, 0.0], [2.0, 0.0]])).tolist()
     [True, False]
     """
-    px = points[:, 0, None]
-    py = points[:, 1, None]
-    straddles = (edges.ay > py) != (edges.by > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_cross = edges.ax + (py - edges.ay) * edges.dx / edges.dy
-    crossings = np.count_nonzero(straddles & (px < x_cross), axis=1)
-    return np.asarray(crossings % 2 == 1)
+    out = np.empty(points.shape[0], dtype=np.bool_)
+    _kernels().in_free_space(edges.ax, edges.ay, edges.by, edges.dx, edges.dy, points, out)
+    return out
 
 
 def segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> BoolArray:
@@ -669,62 +527,23 @@ def segments_cross(edges: EdgeSet, starts: FloatArray, ends: FloatArray) -> Bool
     >>> segments_cross(square, np.zeros((2, 2)), np.array([[0.5, 0.0], [1.5, 0.0]])).tolist()
     [False, True]
     """
-    rx = (ends[:, 0] - starts[:, 0])[:, None]
-    ry = (ends[:, 1] - starts[:, 1])[:, None]
-    wx = edges.ax - starts[:, 0, None]
-    wy = edges.ay - starts[:, 1, None]
-    denom = rx * edges.dy - ry * edges.dx
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t = (wx * edges.dy - wy * edges.dx) / denom
-        s = (wx * ry - wy * rx) / denom
-    hit = (t >= 0.0) & (t <= 1.0) & (s >= -_VERTEX_SLACK) & (s <= 1.0 + _VERTEX_SLACK)
-    return np.asarray(hit.any(axis=1))
+    out = np.empty(starts.shape[0], dtype=np.bool_)
+    _kernels().segments_cross(edges.ax, edges.ay, edges.dx, edges.dy, starts, ends, out)
+    return out
 
 
 def segment_edge_distances(edges: EdgeSet, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance ``(n, E)`` between each segment ``a[i]-b[i]`` (``(n, 2)`` ends) and each edge.
+    """Distance ``(n, E)`` between each segment ``a[i]-b[i]`` (``(n, 2)`` ends) and each edge:
+    the least endpoint-to-segment distance of the four, or 0 where the two
+    cross (a compiled loop over the pairs).
 
     >>> square = EdgeSet.from_rings([[(-1, -1), (1, -1), (1, 1), (-1, 1)]])
     >>> segment_edge_distances(square, np.array([[0.0, 0.0]]), np.array([[0.5, 0.0]])).tolist()
     [[1.0, 0.5, 1.0, 1.0]]
     """
-    ex0, ey0 = edges.ax, edges.ay
-    ex1, ey1 = edges.ax + edges.dx, edges.ay + edges.dy
-
-    def point_seg(
-        px: FloatArray,
-        py: FloatArray,
-        sx: FloatArray,
-        sy: FloatArray,
-        tx: FloatArray,
-        ty: FloatArray,
-    ) -> FloatArray:
-        vx, vy = tx - sx, ty - sy
-        ll = vx * vx + vy * vy
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(ll > 0, ((px - sx) * vx + (py - sy) * vy) / ll, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        return np.asarray(np.hypot(px - (sx + t * vx), py - (sy + t * vy)))
-
-    ax, ay = a[:, 0, None], a[:, 1, None]
-    bx, by = b[:, 0, None], b[:, 1, None]
-    d = np.minimum.reduce(
-        [
-            point_seg(ax, ay, ex0, ey0, ex1, ey1),
-            point_seg(bx, by, ex0, ey0, ex1, ey1),
-            point_seg(ex0, ey0, ax, ay, bx, by),
-            point_seg(ex1, ey1, ax, ay, bx, by),
-        ]
-    )
-    # Proper crossings have distance zero even though no endpoint is close.
-    rx, ry = bx - ax, by - ay
-    wx, wy = ex0 - ax, ey0 - ay
-    denom = rx * edges.dy - ry * edges.dx
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (wx * edges.dy - wy * edges.dx) / denom
-        s = (wx * ry - wy * rx) / denom
-    cross = (t >= 0) & (t <= 1) & (s >= 0) & (s <= 1)
-    return np.asarray(np.where(cross, 0.0, d))
+    out = np.empty((a.shape[0], edges.size))
+    _kernels().segment_edge_distances(edges.ax, edges.ay, edges.dx, edges.dy, a, b, out)
+    return out
 
 
 def last_segment_through(
