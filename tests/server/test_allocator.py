@@ -13,26 +13,25 @@ from pathlib import Path
 
 import pytest
 
-# Page faults per alignment-ray cast of 100 users on paper-c (the biggest
-# temporaries of a batch step), after a warm-up, starting from glibc's default
-# thresholds; the mode says what the process did then.
+# Page faults per computation of the distances from 1,000 users to every edge
+# of paper-c (numpy temporaries of about 370 KB each, above glibc's default
+# 128 KiB threshold for returning freed memory), after a warm-up, starting from
+# glibc's default thresholds; the mode says what the process did then.
 _SCRIPT = textwrap.dedent(
     """
     import asyncio, resource, sys
     import numpy as np
-    from arc_rdw.core.geometry import AlignmentRays
+    from arc_rdw.core.geometry import edge_proximity
     from arc_rdw.core.layouts import builtin_layout
 
-    def faults_per_cast() -> float:
-        layout = builtin_layout("paper-c")
-        rays = AlignmentRays(layout.physical.edges, layout.virtual.edges)
-        rng = np.random.default_rng(0)
-        pos, heading = rng.uniform(-2, 2, (100, 2)), rng.uniform(-3, 3, 100)
+    def faults_per_computation() -> float:
+        edges = builtin_layout("paper-c").physical.edges
+        pos = np.random.default_rng(0).uniform(-2, 2, (1000, 2))
         for _ in range(50):
-            rays.cast(pos, heading, pos, heading, 1e4)
+            edge_proximity(edges, pos).distance
         before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         for _ in range(200):
-            rays.cast(pos, heading, pos, heading, 1e4)
+            edge_proximity(edges, pos).distance
         return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 200
 
     from arc_rdw.web.allocator import keep_freed_memory
@@ -55,14 +54,14 @@ _SCRIPT = textwrap.dedent(
             while not (server.started or serving.done()):
                 await asyncio.sleep(0.01)
             assert server.started, "the server did not start"
-            faults = faults_per_cast()
+            faults = faults_per_computation()
             server.should_exit = True
             await asyncio.wait_for(serving, 15)
             return faults
 
         print(asyncio.run(main()))
     else:
-        print(faults_per_cast())
+        print(faults_per_computation())
     """
 )
 
