@@ -16,8 +16,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
-import numba
-
 __all__ = ["compiled"]
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -27,7 +25,9 @@ def compiled(fn: F) -> F:
     """``fn`` compiled by numba on first call, with NumPy's floating-point error
     model (1/0 is inf, not an exception) and cached on disk where the
     package's folder, or the user's cache, is writable (else compiled once per
-    process)."""
+    process). numba is imported here, on the first kernel's definition."""
+    import numba
+
     try:
         return cast(F, numba.njit(cache=True, error_model="numpy")(fn))
     except RuntimeError:  # "cannot cache function": no writable cache location

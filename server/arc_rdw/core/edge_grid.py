@@ -34,10 +34,11 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from arc_rdw.core.compiled import compiled
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -185,18 +186,6 @@ class EdgeGrid:
         return self.ax, self.ay, self.dx, self.dy
 
 
-def _compiled(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``fn`` compiled by numba with NumPy's floating-point error model (1/0 is
-    inf, not an exception), cached on disk where the package's folder, or the
-    user's cache, is writable (else compiled once per process)."""
-    import numba
-
-    try:
-        return numba.njit(cache=True, error_model="numpy")(fn)
-    except RuntimeError:  # "cannot cache function": no writable cache location
-        return numba.njit(error_model="numpy")(fn)
-
-
 @functools.cache
 def _traversal() -> Callable[..., None]:
     """The compiled ray traversal, built on first use (compiling it, or
@@ -204,7 +193,7 @@ def _traversal() -> Callable[..., None]:
     without the grid never pay). One function with no free variables, so that
     numba's disk cache finds it again in the next process."""
 
-    @_compiled
+    @compiled
     def cast(
         ax: FloatArray,
         ay: FloatArray,
@@ -287,7 +276,7 @@ def _traversal() -> Callable[..., None]:
 def _nearest_search() -> Callable[..., None]:
     """The compiled nearest-edge search, built on first use (see :func:`_traversal`)."""
 
-    @_compiled
+    @compiled
     def search(
         ax: FloatArray,
         ay: FloatArray,

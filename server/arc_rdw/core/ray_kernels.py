@@ -30,7 +30,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, IntArray, _compiled
+from arc_rdw.core.compiled import compiled
+from arc_rdw.core.edge_grid import VERTEX_SLACK, FloatArray, IntArray
 
 BoolArray = NDArray[np.bool_]
 
@@ -44,7 +45,7 @@ __all__ = [
 ]
 
 
-@_compiled
+@compiled
 def _line_hit(
     wx: float, wy: float, ex: float, ey: float, vx: float, vy: float
 ) -> tuple[float, float]:
@@ -61,7 +62,7 @@ def _line_hit(
     return t, s * inv
 
 
-@_compiled
+@compiled
 def _on_edge(s: float) -> bool:
     """Whether the edge parameter lies on the edge, with the vertex slack
     (a ray through a shared vertex hits one of its two edges)."""
@@ -69,7 +70,7 @@ def _on_edge(s: float) -> bool:
     return s >= -slack and s <= 1.0 + slack
 
 
-@_compiled
+@compiled
 def first_hits(
     ax: FloatArray,
     ay: FloatArray,
@@ -94,7 +95,7 @@ def first_hits(
             out[r, k] = best + 0.0
 
 
-@_compiled
+@compiled
 def _three_rays(
     edges: FloatArray,
     lo: int,
@@ -131,7 +132,7 @@ def _three_rays(
     out[2] = (right if right < cap else cap) + 0.0
 
 
-@_compiled
+@compiled
 def alignment_rays(
     edges: FloatArray,
     first: int,
@@ -152,7 +153,7 @@ def alignment_rays(
         _three_rays(edges, first, size, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
 
 
-@_compiled
+@compiled
 def _point_segment(
     px: float, py: float, sx: float, sy: float, tx: float, ty: float
 ) -> tuple[float, float]:
@@ -170,7 +171,7 @@ def _point_segment(
     return px - (sx + t * vx), py - (sy + t * vy)
 
 
-@_compiled
+@compiled
 def _nearer(d: float, x: float, y: float, threshold: float) -> float:
     """``np.minimum(d, hypot(x, y))`` (NaN if either is), skipping the
     hypot, which costs as much as the rest of a pair, where ``x * x + y * y``
@@ -183,7 +184,7 @@ def _nearer(d: float, x: float, y: float, threshold: float) -> float:
     return h if h < d else d
 
 
-@_compiled
+@compiled
 def segment_edge_distances(
     ax: FloatArray,
     ay: FloatArray,
@@ -240,7 +241,7 @@ def segment_edge_distances(
             out[i, e] = _nearer(d, ux3, uy3, threshold)
 
 
-@_compiled
+@compiled
 def _closest_offset(
     wx: float, wy: float, dx: float, dy: float, length_sq: float
 ) -> tuple[float, float]:
@@ -256,7 +257,7 @@ def _closest_offset(
     return wx - proj * dx, wy - proj * dy
 
 
-@_compiled
+@compiled
 def nearest_edges(
     ax: FloatArray,
     ay: FloatArray,
@@ -311,7 +312,7 @@ def nearest_edges(
             outward[r, 0], outward[r, 1] = nx, ny
 
 
-@_compiled
+@compiled
 def in_free_space(
     ax: FloatArray,
     ay: FloatArray,
@@ -333,7 +334,7 @@ def in_free_space(
         out[r] = crossings % 2 == 1
 
 
-@_compiled
+@compiled
 def segments_cross(
     ax: FloatArray,
     ay: FloatArray,

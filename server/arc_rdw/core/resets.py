@@ -26,10 +26,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Point
 
+from arc_rdw.core.compiled import compiled
 from arc_rdw.core.controllers import CONTROLLERS, check_reading
 from arc_rdw.core.controllers.centre import free_centre
 from arc_rdw.core.controllers.params import ParamSet, ParamValue, flag, ranged
-from arc_rdw.core.edge_grid import _compiled
 from arc_rdw.core.geometry import (
     BoolArray,
     FloatArray,
@@ -394,7 +394,7 @@ def _arc_choice_kernel() -> Callable[..., None]:
     tested, so the cost is one pass over the edges plus the candidates
     against those few; the dot products are numpy's, in its order."""
 
-    @_compiled
+    @compiled
     def choose(
         angles: FloatArray,
         directions: FloatArray,
@@ -489,7 +489,7 @@ def _centre_goal_kernel() -> Callable[..., None]:
     ``arctan2`` stays numpy's. The normal's sum runs over every edge from
     +0.0 with untied edges weighted 0.0, as numpy's ``einsum`` sums."""
 
-    @_compiled
+    @compiled
     def goal_of(
         centre: FloatArray,
         pos: FloatArray,

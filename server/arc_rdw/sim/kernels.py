@@ -25,7 +25,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_rdw.core.edge_grid import _compiled
+from arc_rdw.core.compiled import compiled
 from arc_rdw.core.geometry import BoolArray, FloatArray, IntArray
 
 __all__ = [
@@ -66,7 +66,7 @@ def intent_kernel() -> Callable[..., None]:
     angle, at most ``turn_step``, or walks at most ``walk_step``, never both.
     """
 
-    @_compiled
+    @compiled
     def intent(
         to: FloatArray,
         angle: FloatArray,
@@ -113,7 +113,7 @@ def pose_kernel() -> Callable[..., int]:
     cross a physical edge, and their number is returned.
     """
 
-    @_compiled
+    @compiled
     def pose(
         p: FloatArray,
         hp: FloatArray,
@@ -147,7 +147,7 @@ def hold_kernel() -> Callable[..., None]:
     """``hold(p, hp, reset_turn, resetting, new_p, new_h)``: rows in a reset stay
     where they are and turn by ``reset_turn`` instead of stepping."""
 
-    @_compiled
+    @compiled
     def hold(
         p: FloatArray,
         hp: FloatArray,
@@ -182,7 +182,7 @@ def advance_kernel() -> Callable[..., int]:
     since ``start``, at frame number ``clock``; their number is returned.
     """
 
-    @_compiled
+    @compiled
     def advance(
         active: BoolArray,
         resetting: BoolArray,
@@ -251,7 +251,7 @@ def heatmap_kernel() -> Callable[..., None]:
     position outside the grid counts in the nearest border cell.
     """
 
-    @_compiled
+    @compiled
     def heatmap(
         pos: FloatArray,
         active: BoolArray,

@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from arc_rdw.core.edge_grid import _compiled
+from arc_rdw.core.compiled import compiled
 from arc_rdw.core.geometry import BoolArray, FloatArray, IntArray
 
 __all__ = ["apf_force", "apf_gains", "arc_commit", "arc_plan"]
@@ -48,7 +48,7 @@ def arc_plan() -> Callable[
     translation, curvature and rotation gains.
     """
 
-    @_compiled
+    @compiled
     def plan(
         phys_rays: FloatArray,
         virt_rays: FloatArray,
@@ -103,7 +103,7 @@ def arc_commit() -> Callable[
     prev_rotation, memory)``, in place: every row's alignment, and with
     ``memory`` the rotation gain of each row that ``turned``."""
 
-    @_compiled
+    @compiled
     def commit(
         alignment: FloatArray,
         turned: BoolArray,
@@ -145,7 +145,7 @@ def apf_force() -> Callable[
     not survive the disk cache of a function built on first use).
     """
 
-    @_compiled
+    @compiled
     def force(
         edges: FloatArray,
         starts: IntArray,
@@ -302,7 +302,7 @@ def apf_gains() -> Callable[
     clockwise rotation gains.
     """
 
-    @_compiled
+    @compiled
     def gains(
         angle: FloatArray,
         heading: FloatArray,

@@ -31,11 +31,11 @@ from typing import ClassVar
 
 import numpy as np
 
+from arc_rdw.core.compiled import compiled
 from arc_rdw.core.controllers.arc import RADIUS_WHY
 from arc_rdw.core.controllers.base import Controller, ControllerParams, Observation, Redirection
 from arc_rdw.core.controllers.centre import free_centre
 from arc_rdw.core.controllers.params import ParamValue, flag, ranged
-from arc_rdw.core.edge_grid import _compiled
 from arc_rdw.core.geometry import BoolArray, FloatArray
 
 __all__ = ["S2CController", "S2CParams"]
@@ -205,7 +205,7 @@ def _target_kernel() -> Callable[..., int]:
     aim at a temporary target. Each operation is numpy's, in numpy's order
     (see :func:`~arc_rdw.core.geometry.wrap_angle`)."""
 
-    @_compiled
+    @compiled
     def target(
         pos: FloatArray,
         heading: FloatArray,
@@ -247,7 +247,7 @@ def _gains_kernel() -> Callable[..., None]:
     ``gains`` rows translation, curvature, counter-clockwise and clockwise
     rotation. Each operation is numpy's, in numpy's order."""
 
-    @_compiled
+    @compiled
     def gains(
         to_target: FloatArray,
         heading: FloatArray,
