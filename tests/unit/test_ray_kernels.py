@@ -239,6 +239,23 @@ def test_alignment_rays_equal_the_numpy_six_ray_cast(name: str, seed: int) -> No
     assert same_bits(got[0], numpy_alignment(first, second, pos1, h1, pos2, h2, 4.0)[0])
 
 
+@pytest.mark.parametrize("name", list(EDGE_SETS))
+def test_alignment_rays_through_a_grid_equal_the_numpy_six_ray_cast(name: str) -> None:
+    """A large environment's rays go through its grid, each ray's direction
+    from the compiled heading-to-direction loop; the same bits."""
+    rng = np.random.default_rng(4)
+    first = EDGE_SETS[name]
+    second = EDGE_SETS[next(iter(EDGE_SETS))]
+    pos1, pos2 = points_on(first, 100, rng), points_on(second, 100, rng)
+    h1, h2 = headings_for(first, 100, rng), headings_for(second, 100, rng)
+    rays = AlignmentRays(first.with_index(), second)
+    for cap in (4.0, np.inf):
+        got = rays.cast(pos1, h1, pos2, h2, cap)
+        want = numpy_alignment(first, second, pos1, h1, pos2, h2, cap)
+        assert same_bits(got[0], want[0])
+        assert same_bits(got[1], want[1])
+
+
 def test_alignment_rays_with_an_empty_environment_are_the_cap() -> None:
     empty = EdgeSet.from_rings([])
     square = EDGE_SETS["square-pillar"]

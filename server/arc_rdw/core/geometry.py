@@ -298,12 +298,10 @@ class AlignmentRays:
 
 def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
     """Distances forward, left and right of ``heading`` ``(B, 3)``, capped."""
-    c, s = np.cos(heading), np.sin(heading)
     dirs = np.empty((heading.shape[0], 3, 2))
-    dirs[:, 0, 0], dirs[:, 0, 1] = c, s
-    dirs[:, 1, 0], dirs[:, 1, 1] = -s, c
-    dirs[:, 2, 0], dirs[:, 2, 1] = s, -c
-    return np.minimum(ray_distances(edges, pos, dirs), cap)
+    _kernels().three_directions(heading, dirs)
+    out = ray_distances(edges, pos, dirs)
+    return np.minimum(out, cap, out=out)
 
 
 def nearest_edge(edges: EdgeSet, points: FloatArray) -> NearestEdge:

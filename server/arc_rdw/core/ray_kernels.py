@@ -154,6 +154,17 @@ def alignment_rays(
 
 
 @compiled
+def three_directions(heading: FloatArray, out: FloatArray) -> None:
+    """``out[r]`` ``(3, 2)``: the unit vectors forward, left (+90 deg) and right
+    (-90 deg) of ``heading[r]``, for the rays cast through a grid."""
+    for r in range(heading.shape[0]):
+        c, s = math.cos(heading[r]), math.sin(heading[r])
+        out[r, 0, 0], out[r, 0, 1] = c, s
+        out[r, 1, 0], out[r, 1, 1] = -s, c
+        out[r, 2, 0], out[r, 2, 1] = s, -c
+
+
+@compiled
 def _point_segment(
     px: float, py: float, sx: float, sy: float, tx: float, ty: float
 ) -> tuple[float, float]:
