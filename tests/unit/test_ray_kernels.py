@@ -256,6 +256,28 @@ def test_alignment_rays_through_a_grid_equal_the_numpy_six_ray_cast(name: str) -
         assert same_bits(got[1], want[1])
 
 
+@pytest.mark.parametrize("indexed", [False, True])
+def test_observing_keeps_the_rows_asked_and_sums_the_alignment_as_numpy(indexed: bool) -> None:
+    """Users in a reset keep their last rays (the engine's observation); the
+    alignment is numpy's row sum of the six absolute differences."""
+    rng = np.random.default_rng(5)
+    physical = EDGE_SETS["paper-c/physical"]
+    first = physical.with_index() if indexed else physical
+    second = EDGE_SETS["paper-c/virtual"]
+    pos1, pos2 = points_on(first, 50, rng), points_on(second, 50, rng)
+    h1, h2 = headings_for(first, 50, rng), headings_for(second, 50, rng)
+    rays = AlignmentRays(first, second)
+    previous = (rng.uniform(0, 5, (50, 3)), rng.uniform(0, 5, (50, 3)))
+    keep = rng.random(50) < 0.5
+    phys, virt, alignment = rays.observe(pos1, h1, pos2, h2, 1e4, previous, keep)
+    fresh = rays.cast(pos1, h1, pos2, h2, 1e4)
+    assert same_bits(phys[keep], previous[0][keep])
+    assert same_bits(virt[keep], previous[1][keep])
+    assert same_bits(phys[~keep], fresh[0][~keep])
+    assert same_bits(virt[~keep], fresh[1][~keep])
+    assert same_bits(alignment, np.abs(phys - virt).sum(axis=1))
+
+
 def test_alignment_rays_with_an_empty_environment_are_the_cap() -> None:
     empty = EdgeSet.from_rings([])
     square = EDGE_SETS["square-pillar"]

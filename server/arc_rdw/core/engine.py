@@ -434,20 +434,16 @@ class SessionEngine:
         there (the engine runs the reset), and the rays are most of a frame's
         cost, which matters when a simulated batch spends most frames resetting.
         """
-        cap = self.params.ray_cap
-        live = ~self._resetting
-        n_live = np.count_nonzero(live)
-        if n_live == self.batch or self._last_rays is None:
-            phys, virt = self._rays.cast(self._p, self._hp, self._v, self._hv, cap)
-        else:
-            phys, virt = self._last_rays[0].copy(), self._last_rays[1].copy()
-            if n_live:
-                rows = live.nonzero()[0]
-                phys[rows], virt[rows] = self._rays.cast(
-                    self._p[rows], self._hp[rows], self._v[rows], self._hv[rows], cap
-                )
+        phys, virt, alignment = self._rays.observe(
+            self._p,
+            self._hp,
+            self._v,
+            self._hv,
+            self.params.ray_cap,
+            self._last_rays,
+            self._resetting,
+        )
         self._last_rays = (phys, virt)
-        alignment = np.abs(phys - virt).sum(axis=1)
         return Observation(
             phys_pos=self._p,
             phys_heading=self._hp,

@@ -244,6 +244,10 @@ def _kernels() -> ModuleType:
     return ray_kernels
 
 
+#: "No row keeps its previous rays", for the compiled cast.
+_NONE_KEPT = np.zeros(0, dtype=bool)
+
+
 class AlignmentRays:
     """The six alignment rays of a frame as one computation.
 
@@ -286,14 +290,51 @@ class AlignmentRays:
     ) -> tuple[FloatArray, FloatArray]:
         """``(B, 3)`` distances forward, left and right in the first and the
         second environment, each capped at ``cap``; ``inf`` where a ray hits nothing."""
+        phys, virt, _ = self.observe(pos1, heading1, pos2, heading2, cap)
+        return phys, virt
+
+    def observe(
+        self,
+        pos1: FloatArray,
+        heading1: FloatArray,
+        pos2: FloatArray,
+        heading2: FloatArray,
+        cap: float,
+        previous: tuple[FloatArray, FloatArray] | None = None,
+        keep: BoolArray | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cast`, except that the rows ``keep`` are not cast and keep
+        their ``previous`` rays; and the alignment of every row, the sum of
+        its six rays' absolute differences: ``(B, 3)``, ``(B, 3)``, ``(B,)``."""
+        b = heading1.shape[0]
+        kept = keep is not None and previous is not None and bool(np.count_nonzero(keep))
         if self._first.grid is not None or self._second.grid is not None:
             # Large environments: each through its index, by the same rule.
-            return _three_rays(self._first, pos1, heading1, cap), _three_rays(
-                self._second, pos2, heading2, cap
-            )
-        out = np.empty((2, heading1.shape[0], 3))  # environment, user, ray
-        self._kernel(self._edges, self._first.size, pos1, heading1, pos2, heading2, cap, out)
-        return out[0], out[1]
+            if not kept:
+                phys = _three_rays(self._first, pos1, heading1, cap)
+                virt = _three_rays(self._second, pos2, heading2, cap)
+            else:
+                assert keep is not None
+                assert previous is not None
+                phys, virt = previous[0].copy(), previous[1].copy()
+                rows = (~keep).nonzero()[0]
+                if rows.size:
+                    phys[rows] = _three_rays(self._first, pos1[rows], heading1[rows], cap)
+                    virt[rows] = _three_rays(self._second, pos2[rows], heading2[rows], cap)
+            with np.errstate(invalid="ignore"):  # inf - inf: uncapped misses, as compiled
+                return phys, virt, np.abs(phys - virt).sum(axis=1)
+        if kept:
+            assert keep is not None
+            assert previous is not None
+            out = np.stack(previous)  # environment, user, ray
+        else:
+            out = np.empty((2, b, 3))
+            keep = _NONE_KEPT
+        alignment = np.empty(b)
+        self._kernel(
+            self._edges, self._first.size, pos1, heading1, pos2, heading2, cap, keep, out, alignment
+        )
+        return out[0], out[1], alignment
 
 
 def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:

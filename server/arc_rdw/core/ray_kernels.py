@@ -141,16 +141,26 @@ def alignment_rays(
     pos2: FloatArray,
     heading2: FloatArray,
     cap: float,
+    keep: BoolArray,
     out: FloatArray,
+    alignment: FloatArray,
 ) -> None:
     """``out[0, r]`` and ``out[1, r]`` ``(3,)``: the capped forward, left and
     right rays of user ``r`` in the first environment (edges ``:first`` of
     ``edges``, ``(4, E)``) from ``pos1[r]`` at ``heading1[r]``, and in the
-    second (edges ``first:``) from ``pos2[r]`` at ``heading2[r]``."""
+    second (edges ``first:``) from ``pos2[r]`` at ``heading2[r]``; rows in
+    ``keep`` (empty: none) are not cast and keep what ``out`` holds. Then
+    ``alignment[r]``: the sum of the six rays' absolute differences, A(Q), in
+    the order NumPy sums a row (left to right)."""
     size = edges.shape[1]
+    some_kept = keep.shape[0] > 0
     for r in range(heading1.shape[0]):
-        _three_rays(edges, 0, first, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
-        _three_rays(edges, first, size, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
+        if not (some_kept and keep[r]):
+            _three_rays(edges, 0, first, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
+            _three_rays(edges, first, size, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
+        alignment[r] = (abs(out[0, r, 0] - out[1, r, 0]) + abs(out[0, r, 1] - out[1, r, 1])) + abs(
+            out[0, r, 2] - out[1, r, 2]
+        )
 
 
 @compiled
