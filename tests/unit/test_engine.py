@@ -166,6 +166,10 @@ def test_bad_inputs_are_refused() -> None:
         e.step(np.zeros((2, 2)), 0.0, dt=0.05)
     with pytest.raises(EngineError, match="dt"):
         e.step(np.zeros((1, 2)), 0.0, dt=0.0)
+    with pytest.raises(EngineError, match="active"):
+        e.step(np.zeros((1, 2)), 0.0, dt=0.05, active=np.ones(3, dtype=bool))
+    with pytest.raises(EngineError, match="end_reset"):
+        e.step(np.zeros((1, 2)), 0.0, dt=0.05, end_reset=np.ones(0, dtype=bool))
 
 
 def test_a_hello_s_reading_reaches_the_engine_and_the_welcome() -> None:

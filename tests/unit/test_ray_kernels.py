@@ -267,8 +267,9 @@ def test_observing_keeps_the_rows_asked_and_sums_the_alignment_as_numpy(indexed:
     pos1, pos2 = points_on(first, 50, rng), points_on(second, 50, rng)
     h1, h2 = headings_for(first, 50, rng), headings_for(second, 50, rng)
     rays = AlignmentRays(first, second)
-    previous = (rng.uniform(0, 5, (50, 3)), rng.uniform(0, 5, (50, 3)))
-    keep = rng.random(50) < 0.5
+    n = len(h1)
+    previous = (rng.uniform(0, 5, (n, 3)), rng.uniform(0, 5, (n, 3)))
+    keep = rng.random(n) < 0.5
     phys, virt, alignment = rays.observe(pos1, h1, pos2, h2, 1e4, previous, keep)
     fresh = rays.cast(pos1, h1, pos2, h2, 1e4)
     assert same_bits(phys[keep], previous[0][keep])
@@ -276,6 +277,8 @@ def test_observing_keeps_the_rows_asked_and_sums_the_alignment_as_numpy(indexed:
     assert same_bits(phys[~keep], fresh[0][~keep])
     assert same_bits(virt[~keep], fresh[1][~keep])
     assert same_bits(alignment, np.abs(phys - virt).sum(axis=1))
+    with pytest.raises(ValueError, match="previous rays"):
+        rays.observe(pos1, h1, pos2, h2, 1e4, (previous[0][1:], previous[1][1:]), keep)
 
 
 def test_alignment_rays_with_an_empty_environment_are_the_cap() -> None:

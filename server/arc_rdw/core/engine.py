@@ -201,6 +201,14 @@ def _as_batch(
     return arr.copy()
 
 
+def _mask(rows: BoolArray, batch: int, what: str) -> BoolArray:
+    """``rows`` as one flag per user (the compiled step reads it unchecked)."""
+    mask = np.asarray(rows, dtype=bool)
+    if mask.shape != (batch,):
+        raise EngineError(f"{what} must have shape ({batch},), got {mask.shape}")
+    return mask
+
+
 def _limits(red: Redirection) -> FloatArray:
     """The redirection's speed thresholds and rate caps as the compiled step reads them."""
     return np.array(
@@ -512,7 +520,8 @@ class SessionEngine:
         plan = self.plan()
         red = plan.redirection
         params = self.params
-        every = _NO_ROWS if active is None else np.asarray(active, dtype=bool)
+        every = _NO_ROWS if active is None else _mask(active, b, "active")
+        ended = _NO_ROWS if end_reset is None else _mask(end_reset, b, "end_reset")
         v = np.empty((b, 2))
         hv = np.empty(b)
         gains = np.empty((3, b))
@@ -539,7 +548,7 @@ class SessionEngine:
             self._first,
             self._resetting,
             self._forced,
-            _NO_ROWS if end_reset is None else np.asarray(end_reset, dtype=bool),
+            ended,
             self._reset_dir,
             self._reset_total,
             self._reset_turned,

@@ -308,6 +308,14 @@ class AlignmentRays:
         its six rays' absolute differences: ``(B, 3)``, ``(B, 3)``, ``(B,)``."""
         b = heading1.shape[0]
         kept = keep is not None and previous is not None and bool(np.count_nonzero(keep))
+        if kept and not (
+            previous is not None
+            and previous[0].shape == previous[1].shape == (b, 3)
+            and keep is not None
+            and keep.shape == (b,)
+        ):
+            # The compiled cast writes rows in place, unchecked.
+            raise ValueError(f"previous rays and keep must be for the {b} users cast")
         if self._first.grid is not None or self._second.grid is not None:
             # Large environments: each through its index, by the same rule.
             if not kept:
