@@ -7,12 +7,14 @@ import asyncio
 import gc
 import json
 from pathlib import Path
+from typing import get_args
 
 import pytest
 
 from arc_rdw.cli import main
-from arc_rdw.cli.serve import settings_from_args
+from arc_rdw.cli.serve import LOG_LEVELS, settings_from_args
 from arc_rdw.web.runner import DEFAULT_WS, ArcRdwServer, uvicorn_config
+from arc_rdw.web.settings import LogLevel
 from conftest import make_settings
 from server_process import free_port
 from waiting import eventually
@@ -27,6 +29,10 @@ def test_options_override_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_p
     settings = settings_from_args(args)
     assert (settings.host, settings.port, settings.log_level) == ("0.0.0.0", 9100, "debug")
     assert settings.database_url.endswith(f"{tmp_path.as_posix()}/arc-rdw.db")
+
+
+def test_the_command_lines_log_levels_are_the_settings() -> None:
+    assert get_args(LogLevel) == LOG_LEVELS
 
 
 def test_bad_settings_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:

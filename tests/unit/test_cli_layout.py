@@ -10,7 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from arc_rdw.cli import layout as cli_layout
 from arc_rdw.cli import main
+from arc_rdw.core.complexity import DEFAULT_SPACING
 from arc_rdw.core.layouts import BUILTIN_LAYOUTS, builtin_layout
 
 BOW_TIE = [[1, 1], [3, 3], [3, 1], [1, 3]]
@@ -170,3 +172,8 @@ def test_console_script() -> None:
     assert "complexity ratio  0.787" in proc.stdout
     assert proc.stdout.rstrip().endswith("valid")
     assert proc.stderr == ""
+
+
+def test_the_command_lines_layouts_and_spacing_are_the_engines() -> None:
+    assert cli_layout.BUILTIN_LAYOUTS == BUILTIN_LAYOUTS
+    assert cli_layout.DEFAULT_SPACING == DEFAULT_SPACING

@@ -3,7 +3,9 @@
 ``list`` and ``export`` give a user a built-in layout to start a custom one
 from; ``check`` is the quick gate before uploading a file (exit status 0/1,
 problems on stderr, so it works in scripts); ``info`` describes a valid
-layout, including the paper's complexity measures.
+layout, including the paper's complexity measures. The engine (numpy,
+shapely) is imported when a sub-command runs, not when the parser is built,
+so that every other ``arc-rdw`` command starts without it.
 """
 
 from __future__ import annotations
@@ -12,12 +14,21 @@ import argparse
 import json
 import math
 import re
+from typing import TYPE_CHECKING
 
-from arc_rdw.core.complexity import DEFAULT_SPACING, complexity_report
-from arc_rdw.core.layouts import BUILTIN_LAYOUTS, Environment, builtin_layout, load_layout
 from arc_rdw.protocol.errors import ArcRdwError
 
-__all__ = ["register"]
+if TYPE_CHECKING:
+    from arc_rdw.core.layouts import Environment
+
+__all__ = ["BUILTIN_LAYOUTS", "DEFAULT_SPACING", "register"]
+
+#: The built-in layouts and the paper's complexity grid spacing, for
+#: ``choices=`` and ``default=`` (``arc_rdw.core.layouts.BUILTIN_LAYOUTS``,
+#: ``arc_rdw.core.complexity.DEFAULT_SPACING``), spelled here so that building
+#: the parser does not import the engine; a test keeps them equal.
+BUILTIN_LAYOUTS = ("paper-a", "paper-b", "paper-c")
+DEFAULT_SPACING = 0.5
 
 #: A ``[x, y]`` vertex as ``json.dumps(..., indent=2)`` spreads it over four lines.
 _SPREAD_VERTEX = re.compile(r"\[\s*(-?[0-9.eE+-]+),\s*(-?[0-9.eE+-]+)\s*\]")
@@ -75,18 +86,25 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from arc_rdw.core.layouts import load_layout
+
     layout = load_layout(args.layout)
     print(f"OK {layout.name} (digest {layout.digest})")
     return 0
 
 
 def _export(args: argparse.Namespace) -> int:
+    from arc_rdw.core.layouts import builtin_layout
+
     document = builtin_layout(args.name).document.model_dump(mode="json")
     print(_SPREAD_VERTEX.sub(r"[\1, \2]", json.dumps(document, indent=2)))
     return 0
 
 
 def _info(args: argparse.Namespace) -> int:
+    from arc_rdw.core.complexity import complexity_report
+    from arc_rdw.core.layouts import load_layout
+
     layout = load_layout(args.layout)
     try:
         report = complexity_report(layout, spacing=args.spacing)

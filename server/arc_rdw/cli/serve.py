@@ -1,24 +1,29 @@
 """``arc-rdw serve``: run the WebSocket and REST server.
 
 Options override the ``ARC_RDW_*`` environment variables, which override
-the defaults (:class:`arc_rdw.web.settings.Settings`). The uvicorn setup itself is
-:mod:`arc_rdw.web.runner`, imported only when the command runs, so other
-``arc-rdw`` commands do not load uvicorn and FastAPI.
+the defaults (:class:`arc_rdw.web.settings.Settings`). The settings (pydantic,
+SQLAlchemy) and the uvicorn setup itself (:mod:`arc_rdw.web.runner`) are
+imported only when the command runs, so other ``arc-rdw`` commands do not
+load them.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING, get_args
+from typing import TYPE_CHECKING
 
 from arc_rdw.protocol.errors import ArcRdwError
-from arc_rdw.web.settings import LogLevel
 
 if TYPE_CHECKING:
     from arc_rdw.web.settings import Settings
 
-__all__ = ["register", "settings_from_args"]
+__all__ = ["LOG_LEVELS", "register", "settings_from_args"]
+
+#: The log levels, for ``choices=`` (``arc_rdw.web.settings.LogLevel``), spelled
+#: here so that building the parser does not import the settings and
+#: SQLAlchemy with them; a test keeps the two equal.
+LOG_LEVELS = ("critical", "error", "warning", "info", "debug", "trace")
 
 _OPTIONS = ("host", "port", "database_url", "data_dir", "log_level")
 
@@ -40,7 +45,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         help="SQLAlchemy async URL (default sqlite+aiosqlite:///DATA_DIR/arc-rdw.db)",
     )
     parser.add_argument("--data-dir", type=Path, help="data directory (default ./data)")
-    parser.add_argument("--log-level", choices=get_args(LogLevel), help="default info")
+    parser.add_argument("--log-level", choices=LOG_LEVELS, help="default info")
     parser.set_defaults(handler=_run)
 
 

@@ -11,6 +11,10 @@ seed, reading, parameters and version are in the sidecar ``run.json`` next to
 it, which also holds the exact command that regenerates the directory.
 Parquet files carry the same record in their schema metadata (key
 ``arc_rdw``), PNGs in their text chunks, and ``summary.json`` under ``params``.
+
+pyarrow (and, through :mod:`arc_rdw.sim.plots`, matplotlib) is imported when
+a file needs it, not with this module: reading a run back for the report
+needs neither.
 """
 
 from __future__ import annotations
@@ -24,8 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from arc_rdw.core.complexity import complexity_report
 from arc_rdw.core.layouts import Layout
@@ -104,7 +106,6 @@ def _csv_cell(value: object) -> str:
 
 
 _FIELD_TYPES = {f.name: str(f.type) for f in fields(PathMetrics)}
-_ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
 
 
 def _parse_cell(kind: str, text: str) -> Any:
@@ -142,8 +143,12 @@ def _parquet_metadata(provenance: Mapping[str, Any]) -> dict[bytes, bytes]:
 def _write_metrics_parquet(
     rows: Sequence[PathMetrics], path: Path, provenance: Mapping[str, Any]
 ) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    arrow_types = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
     schema = pa.schema(
-        [pa.field(c, _ARROW_TYPES[_FIELD_TYPES[c]]) for c in PathMetrics.columns()],
+        [pa.field(c, arrow_types[_FIELD_TYPES[c]]) for c in PathMetrics.columns()],
         metadata=_parquet_metadata(provenance),
     )
     table = pa.table({c: [getattr(r, c) for r in rows] for c in PathMetrics.columns()}, schema)
@@ -153,6 +158,9 @@ def _write_metrics_parquet(
 def _write_trace_parquet(
     columns: Mapping[str, np.ndarray], path: Path, provenance: Mapping[str, Any]
 ) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     table = pa.table({name: pa.array(values) for name, values in columns.items()})
     pq.write_table(table.replace_schema_metadata(_parquet_metadata(provenance)), path)
 
