@@ -18,8 +18,8 @@ matplotlib is imported on the first figure drawn, not with this module (whose
 labels and colours the report and the tables use without drawing anything),
 and every figure has a fixed layout, its margins given in inches sized for the
 labels it carries. Matplotlib's constrained layout measured every tick label
-of every axes in an extra draw before the real one and took more than half of
-the time of a save.
+of every axes in an extra draw before the real one; without it a figure
+is drawn and saved 1.6 to 2 times faster (bench/README.md, "Figures").
 """
 
 from __future__ import annotations
