@@ -174,7 +174,8 @@ def _title(ax: Axes, text: str, *, fontsize: float | None = None) -> None:
     histogram's, whose counts of paths never take a scale factor), so they
     cannot meet it, and the measuring is left out.
     """
-    ax.set_title(text, fontsize=fontsize, y=1.0)
+    # fontsize=None would mean the body text's size, not the title's.
+    ax.set_title(text, fontdict=None if fontsize is None else {"fontsize": fontsize}, y=1.0)
 
 
 def _save(fig: Figure, path: Path, title: str, provenance: Mapping[str, Any]) -> Path:
