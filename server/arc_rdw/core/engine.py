@@ -50,7 +50,7 @@ from arc_rdw.core.geometry import (
     wrap_angle,
 )
 from arc_rdw.core.layouts import Layout
-from arc_rdw.core.motion import physical_motion, time_steps
+from arc_rdw.core.motion import gains, limits, physical_motion, time_steps
 from arc_rdw.core.resets import ResetQuery, Resetter, create_resetter, side_order
 from arc_rdw.core.step_kernel import STARTED, TIE_DISTANCE, advance, trigger
 from arc_rdw.protocol.errors import EngineError
@@ -207,13 +207,6 @@ def _mask(rows: BoolArray, batch: int, what: str) -> BoolArray:
     if mask.shape != (batch,):
         raise EngineError(f"{what} must have shape ({batch},), got {mask.shape}")
     return mask
-
-
-def _limits(red: Redirection) -> FloatArray:
-    """The redirection's speed thresholds and rate caps as the compiled step reads them."""
-    return np.array(
-        [red.min_walk_speed, red.max_curvature_rate, red.min_turn_rate, red.max_rotation_rate]
-    )
 
 
 #: Physical edges as the compiled trigger reads them (see :func:`_trigger_edges`).
@@ -524,7 +517,7 @@ class SessionEngine:
         ended = _NO_ROWS if end_reset is None else _mask(end_reset, b, "end_reset")
         v = np.empty((b, 2))
         hv = np.empty(b)
-        gains = np.empty((3, b))
+        applied = np.empty((3, b))
         vdist = np.empty(b)
         event = np.empty(b, dtype=np.int8)
         reset = np.empty((3, b))
@@ -539,11 +532,8 @@ class SessionEngine:
             new_hp,
             time_steps(dt),
             every,
-            red.translation,
-            red.curvature,
-            red.rotation_ccw,
-            red.rotation_cw,
-            _limits(red),
+            *gains(red),
+            limits(red),
             red.exclusive,
             self._first,
             self._resetting,
@@ -558,7 +548,7 @@ class SessionEngine:
             params.seed_after_reset,
             v,
             hv,
-            gains,
+            applied,
             vdist,
             event,
             reset,
@@ -605,9 +595,9 @@ class SessionEngine:
             rig=rig,
             virt_pos=v.copy(),
             virt_heading=hv.copy(),
-            translation=gains[0],
-            curvature=gains[1],
-            rotation=gains[2],
+            translation=applied[0],
+            curvature=applied[1],
+            rotation=applied[2],
             alignment=plan.obs.alignment,
             virtual_distance=vdist,
             reset=event,

@@ -32,6 +32,8 @@ from arc_rdw.core.controllers.base import Redirection
 from arc_rdw.core.geometry import FloatArray
 
 __all__ = [
+    "gains",
+    "limits",
     "physical_motion",
     "physical_motion_one",
     "time_steps",
@@ -146,6 +148,25 @@ def physical_motion_one(
     return phys_dist, turn
 
 
+def gains(red: Redirection) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The per-user gains as the compiled loops take them: translation,
+    curvature, counter-clockwise and clockwise rotation."""
+    return red.translation, red.curvature, red.rotation_ccw, red.rotation_cw
+
+
+def limits(red: Redirection) -> FloatArray:
+    """The redirection's speed thresholds and rate caps as the compiled loops
+    read them: ``min_walk_speed, max_curvature_rate, min_turn_rate,
+    max_rotation_rate``."""
+    return np.array(
+        [red.min_walk_speed, red.max_curvature_rate, red.min_turn_rate, red.max_rotation_rate]
+    )
+
+
+def _floats(values: FloatArray) -> FloatArray:
+    return np.ascontiguousarray(values, dtype=np.float64)
+
+
 def time_steps(dt: float | FloatArray) -> FloatArray:
     """``dt`` (one step for all users, or one per user) as the array the
     compiled loops read: ``(1,)`` for one step, else ``(B,)``."""
@@ -163,10 +184,7 @@ def _virtual_batch(
     phys_dist: FloatArray,
     dtheta: FloatArray,
     dts: FloatArray,
-    min_walk_speed: float,
-    max_curvature_rate: float,
-    min_turn_rate: float,
-    max_rotation_rate: float,
+    limits: FloatArray,
     exclusive: bool,
     vdist: FloatArray,
     vturn: FloatArray,
@@ -181,10 +199,10 @@ def _virtual_batch(
             phys_dist[i],
             dtheta[i],
             dts[i * stride],
-            min_walk_speed,
-            max_curvature_rate,
-            min_turn_rate,
-            max_rotation_rate,
+            limits[0],
+            limits[1],
+            limits[2],
+            limits[3],
             exclusive,
         )
 
@@ -198,10 +216,7 @@ def _physical_batch(
     virtual_dist: FloatArray,
     virtual_turn: FloatArray,
     dts: FloatArray,
-    min_walk_speed: float,
-    max_curvature_rate: float,
-    min_turn_rate: float,
-    max_rotation_rate: float,
+    limits: FloatArray,
     phys_dist: FloatArray,
     turn: FloatArray,
 ) -> None:
@@ -215,10 +230,10 @@ def _physical_batch(
             virtual_dist[i],
             virtual_turn[i],
             dts[i * stride],
-            min_walk_speed,
-            max_curvature_rate,
-            min_turn_rate,
-            max_rotation_rate,
+            limits[0],
+            limits[1],
+            limits[2],
+            limits[3],
         )
 
 
@@ -244,22 +259,8 @@ def virtual_motion(
     """
     n = phys_dist.shape[0]
     vdist, vturn = np.empty(n), np.empty(n)
-    _virtual_batch(
-        red.translation,
-        red.curvature,
-        red.rotation_ccw,
-        red.rotation_cw,
-        np.ascontiguousarray(phys_dist, dtype=np.float64),
-        np.ascontiguousarray(dtheta, dtype=np.float64),
-        time_steps(dt),
-        float(red.min_walk_speed),
-        float(red.max_curvature_rate),
-        float(red.min_turn_rate),
-        float(red.max_rotation_rate),
-        bool(red.exclusive),
-        vdist,
-        vturn,
-    )
+    motion = (_floats(phys_dist), _floats(dtheta), time_steps(dt), limits(red))
+    _virtual_batch(*gains(red), *motion, bool(red.exclusive), vdist, vturn)
     return vdist, vturn
 
 
@@ -275,19 +276,6 @@ def physical_motion(
     """
     n = virtual_dist.shape[0]
     phys_dist, turn = np.empty(n), np.empty(n)
-    _physical_batch(
-        red.translation,
-        red.curvature,
-        red.rotation_ccw,
-        red.rotation_cw,
-        np.ascontiguousarray(virtual_dist, dtype=np.float64),
-        np.ascontiguousarray(virtual_turn, dtype=np.float64),
-        time_steps(dt),
-        float(red.min_walk_speed),
-        float(red.max_curvature_rate),
-        float(red.min_turn_rate),
-        float(red.max_rotation_rate),
-        phys_dist,
-        turn,
-    )
+    intent = (_floats(virtual_dist), _floats(virtual_turn), time_steps(dt), limits(red))
+    _physical_batch(*gains(red), *intent, phys_dist, turn)
     return phys_dist, turn

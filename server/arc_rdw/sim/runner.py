@@ -164,7 +164,7 @@ def _run_task(task: _Task) -> _TaskResult:
             idx = slot_path[rows]
             numbers = frame_no[idx]
             frame_no[idx] += 1  # a path walks in one slot: no index repeats
-            values = (
+            values: tuple[np.ndarray, ...] = (
                 idx,
                 numbers,
                 pos[rows, 0],
