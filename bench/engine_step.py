@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from variants import ROOT, add_variant_argument, source_path, variant_targets
+from variants import ROOT, add_variant_argument, pin_to_one_cpu, source_path, variant_targets
 
 from arc_rdw.core.engine import SessionEngine
 from arc_rdw.core.layouts import Layout, load_layout, prepare
@@ -211,6 +211,7 @@ def main() -> None:
         print(json.dumps(measure(args.frames)))
         return
     targets = variant_targets(parser, args.variant)
+    print(f"{args.rounds} rounds, the checkouts in turns, {pin_to_one_cpu()}")
     runs: dict[str, list[dict[str, list[float]]]] = {label: [] for label, _ in targets}
     for _ in range(args.rounds):
         for label, root in targets:

@@ -31,7 +31,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from variants import add_variant_argument, source_path, variant_targets
+from variants import add_variant_argument, pin_to_one_cpu, source_path, variant_targets
 
 
 def cpu_model() -> str:
@@ -102,6 +102,7 @@ def main() -> None:
     add_variant_argument(parser)
     args = parser.parse_args()
     targets = variant_targets(parser, args.variant)
+    pinned = pin_to_one_cpu()
     controllers = args.controllers.split(",")
     fps: dict[tuple[str, str], list[float]] = {}
     frames: dict[tuple[str, str], int] = {}
@@ -114,7 +115,7 @@ def main() -> None:
     print(
         f"arc-rdw simulate --layout {args.layout} --paths {args.paths} "
         f"--waypoints {args.waypoints} --seed {args.seed} --workers 1, "
-        f"median of {args.runs}; CPU: {cpu_model()}"
+        f"median of {args.runs}; CPU: {cpu_model()}, {pinned}"
     )
     print(f"{'controller':<11}{'target':>8}{'frames':>10}{'frames/CPU s':>14}{'ratio':>7}")
     for controller in controllers:

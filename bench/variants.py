@@ -43,3 +43,15 @@ def variant_targets(parser: argparse.ArgumentParser, specs: list[str]) -> list[t
             parser.error(f"--variant {spec!r}: expected LABEL=DIR, DIR a checkout of arc-rdw")
         targets.append((label, path))
     return targets
+
+
+def pin_to_one_cpu() -> str:
+    """Pin this process, and so every process it starts, to one CPU (the
+    highest-numbered it may use), so that the checkouts compared share one
+    core: on a shared VM one core may run at half another's speed for
+    minutes. Returns a note for the output, e.g. ``"pinned to CPU 1"``."""
+    if not hasattr(os, "sched_setaffinity"):
+        return "not pinned (no sched_setaffinity here)"
+    cpu = sorted(os.sched_getaffinity(0))[-1]
+    os.sched_setaffinity(0, {cpu})
+    return f"pinned to CPU {cpu}"

@@ -43,7 +43,22 @@ from arc_rdw.core.compiled import compiled
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
-__all__ = ["EDGES_PER_CELL", "MAX_SIDE", "MIN_EDGES", "VERTEX_SLACK", "EdgeGrid"]
+__all__ = [
+    "EDGES_PER_CELL",
+    "MAX_SIDE",
+    "MIN_EDGES",
+    "VERTEX_SLACK",
+    "EdgeGrid",
+    "WalkEdges",
+    "WalkFrame",
+    "every_edge",
+]
+
+#: A grid's edges as a compiled walk takes them: ``ax, ay, dx, dy`` and the
+#: compressed rows ``starts, cell_edges``.
+WalkEdges = tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray]
+#: A grid's frame: ``x0, y0, cell, nx, ny``.
+WalkFrame = tuple[float, float, float, int, int]
 
 #: Edge sets smaller than this are searched whole: the index is built, and
 #: its walks compiled, only for larger ones.
@@ -163,17 +178,15 @@ class EdgeGrid:
 
     def cast(self, ox: FloatArray, oy: FloatArray, ux: FloatArray, uy: FloatArray) -> FloatArray:
         """First hits ``(n, K)`` of rays from ``(ox, oy)`` ``(n,)`` along ``(ux, uy)``
-        ``(n, K)``; ``inf`` where a ray hits nothing, and a zero distance is +0.0."""
+        ``(n, K)``; ``inf`` where a ray hits nothing, and a zero distance is +0.0
+        (the walk is :func:`arc_rdw.core.ray_kernels.grid_walk`)."""
+        from arc_rdw.core.ray_kernels import grid_cast
+
         out = np.empty(ux.shape)
-        _traversal()(
-            *self._arrays(),
-            self.starts,
-            self.cell_edges,
-            self.x0,
-            self.y0,
-            self.cell,
-            self.nx,
-            self.ny,
+        grid, frame = self.walk_arrays()
+        grid_cast(
+            *grid,
+            *frame,
             np.ascontiguousarray(ox, dtype=np.float64),
             np.ascontiguousarray(oy, dtype=np.float64),
             np.ascontiguousarray(ux, dtype=np.float64),
@@ -182,94 +195,18 @@ class EdgeGrid:
         )
         return out
 
+    def walk_arrays(self) -> tuple[WalkEdges, WalkFrame]:
+        """The edges and cells as a compiled walk takes them."""
+        return (self.ax, self.ay, self.dx, self.dy, self.starts, self.cell_edges), (
+            self.x0,
+            self.y0,
+            self.cell,
+            self.nx,
+            self.ny,
+        )
+
     def _arrays(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         return self.ax, self.ay, self.dx, self.dy
-
-
-@functools.cache
-def _traversal() -> Callable[..., None]:
-    """The compiled ray traversal, built on first use (compiling it, or
-    loading it from numba's cache, costs time that layouts small enough to go
-    without the grid never pay). One function with no free variables, so that
-    numba's disk cache finds it again in the next process."""
-
-    @compiled
-    def cast(
-        ax: FloatArray,
-        ay: FloatArray,
-        dx: FloatArray,
-        dy: FloatArray,
-        starts: IntArray,
-        edges: IntArray,
-        x0: float,
-        y0: float,
-        cell: float,
-        nx: int,
-        ny: int,
-        ox: FloatArray,
-        oy: FloatArray,
-        ux: FloatArray,
-        uy: FloatArray,
-        out: FloatArray,
-    ) -> None:
-        slack = VERTEX_SLACK  # a global: numba takes it as a constant
-        every = np.arange(ax.shape[0])
-        for r in range(ox.shape[0]):
-            px, py = ox[r], oy[r]
-            fi = np.floor((px - x0) / cell)
-            fj = np.floor((py - y0) / cell)
-            outside = not (0 <= fi < nx and 0 <= fj < ny)
-            i = 0 if outside else int(fi)
-            j = 0 if outside else int(fj)
-            for k in range(ux.shape[1]):
-                vx, vy = ux[r, k], uy[r, k]
-                best = np.inf
-                ci, cj = i, j
-                step_i = 1 if vx > 0 else -1
-                step_j = 1 if vy > 0 else -1
-                next_i = np.inf
-                next_j = np.inf
-                delta_i = np.inf
-                delta_j = np.inf
-                if vx != 0.0:
-                    next_i = (x0 + (ci + (vx > 0)) * cell - px) / vx
-                    delta_i = cell / abs(vx)
-                if vy != 0.0:
-                    next_j = (y0 + (cj + (vy > 0)) * cell - py) / vy
-                    delta_j = cell / abs(vy)
-                while True:
-                    if outside:  # every edge
-                        src, lo, hi = every, 0, ax.shape[0]
-                    else:
-                        c = ci * ny + cj
-                        src, lo, hi = edges, starts[c], starts[c + 1]
-                    for q in range(lo, hi):
-                        e = src[q]
-                        # The operations of geometry._ray_kernel, in its order.
-                        wx = ax[e] - ox[r]
-                        wy = ay[e] - oy[r]
-                        denom = vx * dy[e] - vy * dx[e]
-                        s = wx * vy - wy * vx
-                        inv = 1.0 / denom
-                        t = (wx * dy[e] - wy * dx[e]) * inv
-                        s = s * inv
-                        if t >= 0.0 and s >= -slack and s <= 1.0 + slack and t < best:
-                            best = t
-                    # Every hit nearer than where the ray leaves this cell lies
-                    # in a cell already searched.
-                    if outside or best <= min(next_i, next_j):
-                        break
-                    if next_i < next_j:
-                        ci += step_i
-                        next_i += delta_i
-                    else:
-                        cj += step_j
-                        next_j += delta_j
-                    if not (0 <= ci < nx and 0 <= cj < ny):
-                        break
-                out[r, k] = best + 0.0
-
-    return cast
 
 
 @functools.cache
@@ -343,3 +280,12 @@ def _nearest_search() -> Callable[..., None]:
             index[r], best_d2[r] = best_e, best
 
     return search
+
+
+def every_edge(
+    ax: FloatArray, ay: FloatArray, dx: FloatArray, dy: FloatArray
+) -> tuple[WalkEdges, WalkFrame]:
+    """Edges without a grid as a walk takes them: a grid of no cells, from
+    which every ray is outside and tests every edge."""
+    none = np.zeros(1, dtype=np.intp)
+    return (ax, ay, dx, dy, none, none), (0.0, 0.0, 1.0, 0, 0)

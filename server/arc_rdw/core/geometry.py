@@ -20,7 +20,7 @@ from types import ModuleType
 import numpy as np
 from numpy.typing import NDArray
 
-from arc_rdw.core.edge_grid import MIN_EDGES, EdgeGrid
+from arc_rdw.core.edge_grid import MIN_EDGES, EdgeGrid, WalkEdges, WalkFrame, every_edge
 
 __all__ = [
     "AlignmentRays",
@@ -244,6 +244,13 @@ def _kernels() -> ModuleType:
     return ray_kernels
 
 
+def _walk_arrays(edges: EdgeSet) -> tuple[WalkEdges, WalkFrame]:
+    """``edges`` as a compiled grid walk takes them (all of them, without a grid)."""
+    if edges.grid is not None:
+        return edges.grid.walk_arrays()
+    return every_edge(edges.ax, edges.ay, edges.dx, edges.dy)
+
+
 #: "No row keeps its previous rays", for the compiled cast.
 _NONE_KEPT = np.zeros(0, dtype=bool)
 
@@ -269,7 +276,7 @@ class AlignmentRays:
     ([[0.75, 0.5, 1.5]], [[1.0, 1.0, 1.0]])
     """
 
-    __slots__ = ("_edges", "_first", "_kernel", "_second")
+    __slots__ = ("_edges", "_first", "_kernel", "_second", "_walks")
 
     def __init__(self, first: EdgeSet, second: EdgeSet) -> None:
         self._first, self._second = first, second
@@ -279,6 +286,12 @@ class AlignmentRays:
             [np.concatenate([getattr(first, f), getattr(second, f)]) for f in fields]
         )
         self._kernel = _kernels().alignment_rays
+        #: Where an environment has a grid, both as grid walks take them.
+        self._walks = (
+            None
+            if first.grid is None and second.grid is None
+            else (_walk_arrays(first), _walk_arrays(second))
+        )
 
     def cast(
         self,
@@ -316,21 +329,6 @@ class AlignmentRays:
         ):
             # The compiled cast writes rows in place, unchecked.
             raise ValueError(f"previous rays and keep must be for the {b} users cast")
-        if self._first.grid is not None or self._second.grid is not None:
-            # Large environments: each through its index, by the same rule.
-            if not kept:
-                phys = _three_rays(self._first, pos1, heading1, cap)
-                virt = _three_rays(self._second, pos2, heading2, cap)
-            else:
-                assert keep is not None
-                assert previous is not None
-                phys, virt = previous[0].copy(), previous[1].copy()
-                rows = (~keep).nonzero()[0]
-                if rows.size:
-                    phys[rows] = _three_rays(self._first, pos1[rows], heading1[rows], cap)
-                    virt[rows] = _three_rays(self._second, pos2[rows], heading2[rows], cap)
-            with np.errstate(invalid="ignore"):  # inf - inf: uncapped misses, as compiled
-                return phys, virt, np.abs(phys - virt).sum(axis=1)
         if kept:
             assert keep is not None
             assert previous is not None
@@ -339,18 +337,18 @@ class AlignmentRays:
             out = np.empty((2, b, 3))
             keep = _NONE_KEPT
         alignment = np.empty(b)
+        if self._walks is not None:
+            # Large environments: each through its index, by the same rule.
+            (grid1, frame1), (grid2, frame2) = self._walks
+            _kernels().grid_alignment_rays(
+                grid1, frame1, grid2, frame2, pos1, heading1, pos2, heading2, cap, keep, out,
+                alignment,
+            )  # fmt: skip
+            return out[0], out[1], alignment
         self._kernel(
             self._edges, self._first.size, pos1, heading1, pos2, heading2, cap, keep, out, alignment
         )
         return out[0], out[1], alignment
-
-
-def _three_rays(edges: EdgeSet, pos: FloatArray, heading: FloatArray, cap: float) -> FloatArray:
-    """Distances forward, left and right of ``heading`` ``(B, 3)``, capped."""
-    dirs = np.empty((heading.shape[0], 3, 2))
-    _kernels().three_directions(heading, dirs)
-    out = ray_distances(edges, pos, dirs)
-    return np.minimum(out, cap, out=out)
 
 
 def nearest_edge(edges: EdgeSet, points: FloatArray) -> NearestEdge:

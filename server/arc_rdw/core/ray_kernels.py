@@ -164,14 +164,152 @@ def alignment_rays(
 
 
 @compiled
-def three_directions(heading: FloatArray, out: FloatArray) -> None:
-    """``out[r]`` ``(3, 2)``: the unit vectors forward, left (+90 deg) and right
-    (-90 deg) of ``heading[r]``, for the rays cast through a grid."""
-    for r in range(heading.shape[0]):
-        c, s = math.cos(heading[r]), math.sin(heading[r])
-        out[r, 0, 0], out[r, 0, 1] = c, s
-        out[r, 1, 0], out[r, 1, 1] = -s, c
-        out[r, 2, 0], out[r, 2, 1] = s, -c
+def grid_walk(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    starts: IntArray,
+    cell_edges: IntArray,
+    x0: float,
+    y0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    px: float,
+    py: float,
+    vx: float,
+    vy: float,
+) -> float:
+    """The first hit of the ray from ``(px, py)`` along ``(vx, vy)`` through a
+    grid (:class:`arc_rdw.core.edge_grid.EdgeGrid`'s arrays; ``inf`` for a
+    miss, a zero distance +0.0): the cells it crosses, nearest first, until the
+    nearest hit so far lies before the next cell; from outside the grid (or
+    with ``nx = ny = 0``) every edge. Each edge by the operations of
+    :func:`first_hits`."""
+    fi = np.floor((px - x0) / cell)
+    fj = np.floor((py - y0) / cell)
+    outside = not (0 <= fi < nx and 0 <= fj < ny)
+    ci = 0 if outside else int(fi)
+    cj = 0 if outside else int(fj)
+    best = np.inf
+    step_i = 1 if vx > 0 else -1
+    step_j = 1 if vy > 0 else -1
+    next_i = np.inf
+    next_j = np.inf
+    delta_i = np.inf
+    delta_j = np.inf
+    if vx != 0.0:
+        next_i = (x0 + (ci + (vx > 0)) * cell - px) / vx
+        delta_i = cell / abs(vx)
+    if vy != 0.0:
+        next_j = (y0 + (cj + (vy > 0)) * cell - py) / vy
+        delta_j = cell / abs(vy)
+    while True:
+        if outside:
+            lo, hi = 0, ax.shape[0]
+        else:
+            c = ci * ny + cj
+            lo, hi = starts[c], starts[c + 1]
+        for q in range(lo, hi):
+            e = q if outside else cell_edges[q]
+            wx = ax[e] - px
+            wy = ay[e] - py
+            denom = vx * dy[e] - vy * dx[e]
+            u = wx * vy - wy * vx
+            inv = 1.0 / denom
+            t = (wx * dy[e] - wy * dx[e]) * inv
+            u = u * inv
+            if t >= 0.0 and u >= -VERTEX_SLACK and u <= 1.0 + VERTEX_SLACK and t < best:
+                best = t
+        # Every hit nearer than where the ray leaves this cell lies in a cell
+        # already searched.
+        if outside or best <= min(next_i, next_j):
+            break
+        if next_i < next_j:
+            ci += step_i
+            next_i += delta_i
+        else:
+            cj += step_j
+            next_j += delta_j
+        if not (0 <= ci < nx and 0 <= cj < ny):
+            break
+    return best + 0.0
+
+
+@compiled
+def grid_cast(
+    ax: FloatArray,
+    ay: FloatArray,
+    dx: FloatArray,
+    dy: FloatArray,
+    starts: IntArray,
+    cell_edges: IntArray,
+    x0: float,
+    y0: float,
+    cell: float,
+    nx: int,
+    ny: int,
+    ox: FloatArray,
+    oy: FloatArray,
+    ux: FloatArray,
+    uy: FloatArray,
+    out: FloatArray,
+) -> None:
+    """``out[r, k]``: :func:`grid_walk` of the ray from ``(ox[r], oy[r])`` along
+    ``(ux[r, k], uy[r, k])``."""
+    for r in range(ox.shape[0]):
+        for k in range(ux.shape[1]):
+            out[r, k] = grid_walk(
+                ax, ay, dx, dy, starts, cell_edges, x0, y0, cell, nx, ny,
+                ox[r], oy[r], ux[r, k], uy[r, k],
+            )  # fmt: skip
+
+
+@compiled
+def _grid_three_rays(
+    grid: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray],
+    frame: tuple[float, float, float, int, int],
+    px: float,
+    py: float,
+    heading: float,
+    cap: float,
+    out: FloatArray,
+) -> None:
+    """``out[0:3]``: the forward, left and right rays through one grid, capped."""
+    ax, ay, dx, dy, starts, cell_edges = grid
+    x0, y0, cell, nx, ny = frame
+    c, s = math.cos(heading), math.sin(heading)
+    for k, (vx, vy) in enumerate(((c, s), (-s, c), (s, -c))):
+        d = grid_walk(ax, ay, dx, dy, starts, cell_edges, x0, y0, cell, nx, ny, px, py, vx, vy)
+        out[k] = d if d < cap else cap
+
+
+@compiled
+def grid_alignment_rays(
+    grid1: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray],
+    frame1: tuple[float, float, float, int, int],
+    grid2: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray],
+    frame2: tuple[float, float, float, int, int],
+    pos1: FloatArray,
+    heading1: FloatArray,
+    pos2: FloatArray,
+    heading2: FloatArray,
+    cap: float,
+    keep: BoolArray,
+    out: FloatArray,
+    alignment: FloatArray,
+) -> None:
+    """:func:`alignment_rays` through each environment's grid (an environment
+    without one as a grid of no cells: every edge)."""
+    some_kept = keep.shape[0] > 0
+    for r in range(heading1.shape[0]):
+        if not (some_kept and keep[r]):
+            _grid_three_rays(grid1, frame1, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
+            _grid_three_rays(grid2, frame2, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
+        alignment[r] = (abs(out[0, r, 0] - out[1, r, 0]) + abs(out[0, r, 1] - out[1, r, 1])) + abs(
+            out[0, r, 2] - out[1, r, 2]
+        )
 
 
 @compiled
