@@ -39,7 +39,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from variants import add_variant_argument, source_path, variant_targets
+from variants import add_variant_argument, pin_to_one_cpu, source_path, variant_targets
 
 RATE_HZ = 90.0
 WALKS = 8
@@ -164,6 +164,9 @@ def main() -> None:
     if sys.argv[1:2] == ["--worker"]:
         walks_path, headsets, interval_ms = sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
         walks = json.loads(Path(walks_path).read_text())
+        # A first pass, not counted: what a server process pays once (loading
+        # the compiled per-frame code, first-use caches) is not a cost per pose.
+        run(walks, headsets, interval_ms / 1e3)
         result = run(walks, headsets, interval_ms / 1e3)
         _check_origin(os.environ["PYTHONPATH"].split(os.pathsep))
         print(json.dumps(result))
@@ -176,6 +179,7 @@ def main() -> None:
     add_variant_argument(parser)
     args = parser.parse_args()
     targets = variant_targets(parser, args.variant)
+    print(pin_to_one_cpu())
     configs = [
         (int(h), float(ms)) for h in args.headsets.split(",") for ms in args.interval_ms.split(",")
     ]
