@@ -185,8 +185,8 @@ class EdgeGrid:
         out = np.empty(ux.shape)
         grid, frame = self.walk_arrays()
         grid_cast(
-            *grid,
-            *frame,
+            grid,
+            frame,
             np.ascontiguousarray(ox, dtype=np.float64),
             np.ascontiguousarray(oy, dtype=np.float64),
             np.ascontiguousarray(ux, dtype=np.float64),

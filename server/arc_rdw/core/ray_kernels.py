@@ -133,6 +133,15 @@ def _three_rays(
 
 
 @compiled
+def _alignment(out: FloatArray, r: int) -> float:
+    """A(Q) of user ``r``: the sum of its six rays' absolute differences
+    (``out`` ``(2, B, 3)``), in the order NumPy sums a row (left to right)."""
+    total: float = abs(out[0, r, 0] - out[1, r, 0]) + abs(out[0, r, 1] - out[1, r, 1])
+    last: float = abs(out[0, r, 2] - out[1, r, 2])
+    return total + last
+
+
+@compiled
 def alignment_rays(
     edges: FloatArray,
     first: int,
@@ -150,32 +159,20 @@ def alignment_rays(
     ``edges``, ``(4, E)``) from ``pos1[r]`` at ``heading1[r]``, and in the
     second (edges ``first:``) from ``pos2[r]`` at ``heading2[r]``; rows in
     ``keep`` (empty: none) are not cast and keep what ``out`` holds. Then
-    ``alignment[r]``: the sum of the six rays' absolute differences, A(Q), in
-    the order NumPy sums a row (left to right)."""
+    every user's alignment (:func:`_alignment`)."""
     size = edges.shape[1]
     some_kept = keep.shape[0] > 0
     for r in range(heading1.shape[0]):
         if not (some_kept and keep[r]):
             _three_rays(edges, 0, first, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
             _three_rays(edges, first, size, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
-        alignment[r] = (abs(out[0, r, 0] - out[1, r, 0]) + abs(out[0, r, 1] - out[1, r, 1])) + abs(
-            out[0, r, 2] - out[1, r, 2]
-        )
+        alignment[r] = _alignment(out, r)
 
 
 @compiled
 def grid_walk(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    starts: IntArray,
-    cell_edges: IntArray,
-    x0: float,
-    y0: float,
-    cell: float,
-    nx: int,
-    ny: int,
+    grid: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray],
+    frame: tuple[float, float, float, int, int],
     px: float,
     py: float,
     vx: float,
@@ -187,6 +184,8 @@ def grid_walk(
     nearest hit so far lies before the next cell; from outside the grid (or
     with ``nx = ny = 0``) every edge. Each edge by the operations of
     :func:`first_hits`."""
+    ax, ay, dx, dy, starts, cell_edges = grid
+    x0, y0, cell, nx, ny = frame
     fi = np.floor((px - x0) / cell)
     fj = np.floor((py - y0) / cell)
     outside = not (0 <= fi < nx and 0 <= fj < ny)
@@ -239,17 +238,8 @@ def grid_walk(
 
 @compiled
 def grid_cast(
-    ax: FloatArray,
-    ay: FloatArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    starts: IntArray,
-    cell_edges: IntArray,
-    x0: float,
-    y0: float,
-    cell: float,
-    nx: int,
-    ny: int,
+    grid: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray],
+    frame: tuple[float, float, float, int, int],
     ox: FloatArray,
     oy: FloatArray,
     ux: FloatArray,
@@ -260,10 +250,7 @@ def grid_cast(
     ``(ux[r, k], uy[r, k])``."""
     for r in range(ox.shape[0]):
         for k in range(ux.shape[1]):
-            out[r, k] = grid_walk(
-                ax, ay, dx, dy, starts, cell_edges, x0, y0, cell, nx, ny,
-                ox[r], oy[r], ux[r, k], uy[r, k],
-            )  # fmt: skip
+            out[r, k] = grid_walk(grid, frame, ox[r], oy[r], ux[r, k], uy[r, k])
 
 
 @compiled
@@ -277,11 +264,9 @@ def _grid_three_rays(
     out: FloatArray,
 ) -> None:
     """``out[0:3]``: the forward, left and right rays through one grid, capped."""
-    ax, ay, dx, dy, starts, cell_edges = grid
-    x0, y0, cell, nx, ny = frame
     c, s = math.cos(heading), math.sin(heading)
     for k, (vx, vy) in enumerate(((c, s), (-s, c), (s, -c))):
-        d = grid_walk(ax, ay, dx, dy, starts, cell_edges, x0, y0, cell, nx, ny, px, py, vx, vy)
+        d = grid_walk(grid, frame, px, py, vx, vy)
         out[k] = d if d < cap else cap
 
 
@@ -307,9 +292,7 @@ def grid_alignment_rays(
         if not (some_kept and keep[r]):
             _grid_three_rays(grid1, frame1, pos1[r, 0], pos1[r, 1], heading1[r], cap, out[0, r])
             _grid_three_rays(grid2, frame2, pos2[r, 0], pos2[r, 1], heading2[r], cap, out[1, r])
-        alignment[r] = (abs(out[0, r, 0] - out[1, r, 0]) + abs(out[0, r, 1] - out[1, r, 1])) + abs(
-            out[0, r, 2] - out[1, r, 2]
-        )
+        alignment[r] = _alignment(out, r)
 
 
 @compiled
