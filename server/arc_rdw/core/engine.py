@@ -52,7 +52,7 @@ from arc_rdw.core.geometry import (
 from arc_rdw.core.layouts import Layout
 from arc_rdw.core.motion import gains, limits, physical_motion, time_steps
 from arc_rdw.core.resets import ResetQuery, Resetter, create_resetter, side_order
-from arc_rdw.core.step_kernel import STARTED, TIE_DISTANCE, advance, trigger
+from arc_rdw.core.step_kernel import STARTED, TIE_DISTANCE, advance, rigs, trigger
 from arc_rdw.protocol.errors import EngineError
 
 __all__ = ["EngineParams", "Frame", "Plan", "ResetEvent", "SessionEngine"]
@@ -391,13 +391,8 @@ class SessionEngine:
 
     def rig(self) -> FloatArray:
         """``(B, 3)`` rig poses ``(x, y, heading)``: virtual = rig o physical."""
-        angle = self._hv - self._hp
-        c, s = np.cos(angle), np.sin(angle)
-        px, py = self._p[:, 0], self._p[:, 1]
         rig = np.empty((self.batch, 3))
-        np.subtract(self._v[:, 0], c * px - s * py, out=rig[:, 0])
-        np.subtract(self._v[:, 1], s * px + c * py, out=rig[:, 1])
-        rig[:, 2] = wrap_angle(angle)
+        rigs(self._p, self._hp, self._v, self._hv, rig)
         return rig
 
     def start_rows(

@@ -21,7 +21,7 @@ from arc_rdw.core.compiled import compiled
 from arc_rdw.core.geometry import BoolArray, FloatArray, IntArray
 from arc_rdw.core.motion import virtual_motion_one
 
-__all__ = ["DONE", "NONE", "PROGRESS", "STARTED", "advance", "trigger", "wrap"]
+__all__ = ["DONE", "NONE", "PROGRESS", "STARTED", "advance", "rigs", "trigger", "wrap"]
 
 TWO_PI = 2.0 * math.pi
 #: Per-row reset events.
@@ -43,6 +43,26 @@ def wrap(angle: float) -> float:
     """``angle`` wrapped to ``[-pi, pi)``, by the operations of
     :func:`arc_rdw.core.geometry.wrap_angle`."""
     return (angle + math.pi) % TWO_PI - math.pi
+
+
+@compiled
+def _rig_row(
+    vx: float, vy: float, hv: float, px: float, py: float, hp: float, out: FloatArray
+) -> None:
+    """``out`` ``(3,)``: the rig ``(x, y, heading)`` of one user, the tracking
+    space's pose in the virtual world, so that virtual = rig composed with physical."""
+    angle = hv - hp
+    c, s = math.cos(angle), math.sin(angle)
+    out[0] = vx - (c * px - s * py)
+    out[1] = vy - (s * px + c * py)
+    out[2] = wrap(angle)
+
+
+@compiled
+def rigs(p: FloatArray, hp: FloatArray, v: FloatArray, hv: FloatArray, out: FloatArray) -> None:
+    """``out`` ``(B, 3)``: every user's rig (:func:`_rig_row`)."""
+    for i in range(hp.shape[0]):
+        _rig_row(v[i, 0], v[i, 1], hv[i], p[i, 0], p[i, 1], hp[i], out[i])
 
 
 @compiled
@@ -182,13 +202,7 @@ def advance(
             progress = reset_turned[i] / reset_total[i]
             progress = min(max(progress, 0.0), 1.0)
             out_reset[2, i] = 1.0 if event == DONE else progress
-        # The rig: virtual = rig composed with physical.
-        rig_angle = heading - new_hp[i]
-        c, s = math.cos(rig_angle), math.sin(rig_angle)
-        px, py = new_p[i, 0], new_p[i, 1]
-        out_rig[i, 0] = out_v[i, 0] - (c * px - s * py)
-        out_rig[i, 1] = out_v[i, 1] - (s * px + c * py)
-        out_rig[i, 2] = wrap(rig_angle)
+        _rig_row(out_v[i, 0], out_v[i, 1], heading, new_p[i, 0], new_p[i, 1], new_hp[i], out_rig[i])
 
 
 @compiled
